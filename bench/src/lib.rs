@@ -1,0 +1,1 @@
+//! `ctr-bench`: Simulated phantom bench: operator, EM tracker, cameras and robot renderer. Filled by later issues.
