@@ -1,1 +1,18 @@
-fn main() {}
+//! `ctr-replay`: the thin command-line layer over the `ctr_replay` library.
+
+mod cli;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+fn main() -> ExitCode {
+    let args = cli::Cli::parse();
+    match cli::run(args) {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("ctr-replay: error: {err:#}");
+            ExitCode::from(2)
+        }
+    }
+}

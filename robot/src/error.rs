@@ -18,7 +18,7 @@ pub enum RobotError {
         reason: String,
     },
     /// A file that could not be read.
-    #[error("cannot read {}: {source}", path.display())]
+    #[error("cannot read {}", path.display())]
     Io {
         /// The file.
         path: PathBuf,

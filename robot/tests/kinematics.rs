@@ -2,6 +2,8 @@
 //! symmetry, the torsionally stiff limit, Jacobians against finite differences, and properties
 //! over random joint values.
 
+#![allow(clippy::unwrap_used)] // Tests fail loudly on purpose.
+
 mod common;
 
 use ctr_robot::{JacobianMethod, JointLimits, KinematicsSettings, Model, SolveStatus, TubeSet};
