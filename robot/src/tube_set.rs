@@ -550,17 +550,15 @@ mod tests {
         (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0)
     }
 
-    #[test]
-    fn builtin_set1_has_table_i_values() {
-        let set = TubeSet::builtin("1").expect("built-in 1");
-        assert_eq!(set.name, "Tube set 1 (Xu et al., RA-L 2024, Table I)");
+    /// Check a built-in set against Table I: `(kappa, L_s, L_c, ID, OD)` per tube, E = 80 GPa.
+    fn assert_table_i(name: &str, expected: [(f64, f64, f64, f64, f64); 3]) {
+        let set = TubeSet::builtin(name).expect("built-in set");
+        assert_eq!(
+            set.name,
+            format!("Tube set {name} (Xu et al., RA-L 2024, Table I)")
+        );
         assert_eq!(set.len(), 3);
         assert!(!set.is_empty());
-        let expected = [
-            (0.0061, 162.0, 15.0, 0.650, 0.880),
-            (0.0131, 71.0, 50.0, 1.076, 1.296),
-            (0.0021, 15.0, 50.0, 1.470, 2.180),
-        ];
         for (tube, (kappa, ls, lc, id, od)) in set.tubes.iter().zip(expected) {
             assert_eq!(tube.kappa_per_mm, kappa);
             assert_eq!(tube.straight_length_mm, ls);
@@ -574,24 +572,23 @@ mod tests {
     }
 
     #[test]
-    fn builtin_set2_has_table_i_values() {
-        let set = TubeSet::builtin("2").expect("built-in 2");
-        assert_eq!(set.name, "Tube set 2 (Xu et al., RA-L 2024, Table I)");
-        assert_eq!(set.len(), 3);
-        let expected = [
-            (0.0030, 120.0, 25.0, 0.50, 1.00),
-            (0.0090, 65.0, 50.0, 1.20, 1.60),
-            (0.0160, 15.0, 50.0, 1.80, 2.50),
-        ];
-        for (tube, (kappa, ls, lc, id, od)) in set.tubes.iter().zip(expected) {
-            assert_eq!(tube.kappa_per_mm, kappa);
-            assert_eq!(tube.straight_length_mm, ls);
-            assert_eq!(tube.curved_length_mm, lc);
-            assert_eq!(tube.inner_diameter_mm, id);
-            assert_eq!(tube.outer_diameter_mm, od);
-            assert_eq!(tube.youngs_modulus_gpa, 80.0);
-            assert!(close(tube.shear_modulus_gpa, 80.0 / 2.6));
-        }
+    fn builtin_sets_have_table_i_values() {
+        assert_table_i(
+            "1",
+            [
+                (0.0061, 162.0, 15.0, 0.650, 0.880),
+                (0.0131, 71.0, 50.0, 1.076, 1.296),
+                (0.0021, 15.0, 50.0, 1.470, 2.180),
+            ],
+        );
+        assert_table_i(
+            "2",
+            [
+                (0.0030, 120.0, 25.0, 0.50, 1.00),
+                (0.0090, 65.0, 50.0, 1.20, 1.60),
+                (0.0160, 15.0, 50.0, 1.80, 2.50),
+            ],
+        );
     }
 
     #[test]

@@ -76,6 +76,8 @@ pub struct Shape {
     pub samples: Vec<BackbonePoint>,
     /// `psi_i` at every sample, sample-major (rad).
     pub sample_psi_rad: Vec<f64>,
+    /// `psi_i'` at every sample, sample-major (rad/mm).
+    pub sample_dpsi_rad_per_mm: Vec<f64>,
 }
 
 impl Shape {
@@ -341,6 +343,7 @@ pub(crate) fn shape_from_pass<T: Copy, const N: usize>(
         node_dpsi_rad_per_mm: out.nodes.iter().flat_map(|n| n.dpsi.map(&re)).collect(),
         samples: out.samples.iter().map(point).collect(),
         sample_psi_rad: out.samples.iter().flat_map(|n| n.psi.map(&re)).collect(),
+        sample_dpsi_rad_per_mm: out.samples.iter().flat_map(|n| n.dpsi.map(&re)).collect(),
         nodes,
     }
 }

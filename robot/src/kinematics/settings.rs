@@ -98,3 +98,31 @@ impl KinematicsSettings {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn partial_toml_loads_with_defaults() {
+        let s: KinematicsSettings = toml::from_str("step_mm = 5.0").unwrap();
+        assert_eq!(
+            s,
+            KinematicsSettings {
+                step_mm: 5.0,
+                ..Default::default()
+            }
+        );
+        let s: KinematicsSettings = toml::from_str(
+            "jacobian = { method = \"forward-difference\", length_step_mm = 0.1, angle_step_rad = 0.1 }",
+        )
+        .unwrap();
+        assert_eq!(s.jacobian, JacobianMethod::PAPER);
+        assert!(toml::from_str::<KinematicsSettings>("stepmm = 5.0").is_err());
+        let bad = KinematicsSettings {
+            step_mm: -1.0,
+            ..Default::default()
+        };
+        assert!(bad.validate().unwrap_err().to_string().contains("step_mm"));
+    }
+}
