@@ -27,6 +27,17 @@ pub enum ReplayError {
     /// A setting out of range.
     #[error("{0}")]
     BadSetting(String),
+    /// No acceptable tip path could be drawn (e.g. every candidate left the workspace).
+    #[error("path generation: {0}")]
+    Paths(String),
+    /// Writing an output file (table, plot, summary) failed.
+    #[error("writing {}: {reason}", path.display())]
+    Output {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        reason: String,
+    },
 }
 
 /// Result alias for `ctr-replay`.

@@ -17,5 +17,8 @@
 pub mod error;
 pub mod fk;
 pub mod joints_csv;
+pub mod paths;
+pub mod rng;
+pub mod study;
 
 pub use error::{ReplayError, Result};

@@ -1,6 +1,6 @@
 //! `ctr-robot`: concentric tube robots — tube sets and their files, the torsionally compliant
 //! kinematics (Xu et al., RA-L 2024, eq. 1-2, with `shared/reference/conventions.md`), tip and
-//! backbone Jacobians, and joint limits.
+//! backbone Jacobians, joint limits, and the controllers (DLS, QP shape and tip, Algorithm 1).
 //!
 //! ```
 //! use ctr_robot::{JointLimits, Model, TubeSet};
@@ -16,6 +16,7 @@
 //! # Ok::<(), ctr_robot::RobotError>(())
 //! ```
 
+pub mod control;
 pub mod error;
 pub mod kinematics;
 pub mod lie;
@@ -23,6 +24,7 @@ pub mod limits;
 pub mod scalar;
 pub mod tube_set;
 
+pub use control::{ControllerKind, ControllerSettings, ShapeControl, StepReport};
 pub use error::{Result, RobotError};
 pub use kinematics::{
     BackbonePoint, JacobianMethod, KinematicsSettings, Model, Shape, ShapeJacobians, SolveStatus,

@@ -194,14 +194,17 @@ impl<T: Scalar, const N: usize> Grid<T, N> {
         // (value, tube, is_end)
         let mut cand: [(T, usize, bool); MAX_POINTS] = [(T::cst(0.0), 0, false); MAX_POINTS];
         let mut nc = 0;
+        // A tube end or curve start exactly at s = 0 is kept as a (zero-length) break point, so
+        // derivatives there are the one-sided ones of extending the tube: a fully retracted
+        // tube (l_i = 0, where a DLS iteration may land) still has a Jacobian column.
         for i in 0..N {
             let li = l[i].re();
-            if i > 0 && li > 0.0 && li < l1 {
+            if i > 0 && li >= 0.0 && li < l1 {
                 cand[nc] = (l[i], i, true);
                 nc += 1;
             }
             let c = l[i] - tubes[i].curved_mm;
-            if c.re() > 0.0 && c.re() < li && c.re() < l1 {
+            if c.re() >= 0.0 && c.re() < li && c.re() < l1 {
                 cand[nc] = (c, i, false);
                 nc += 1;
             }
@@ -231,7 +234,7 @@ impl<T: Scalar, const N: usize> Grid<T, N> {
             let li = l[i].re();
             if i == 0 || li >= l1 {
                 end_idx[i] = nc + 1;
-            } else if li <= 0.0 {
+            } else if li < 0.0 {
                 end_idx[i] = 0;
             }
         }

@@ -1,38 +1,17 @@
-//! Command-line arguments of `ctr-replay` and their translation into the library's checked
-//! configurations.
+//! `ctr-replay fk`: arguments and their translation into [`FkConfig`].
 
 use std::io::{BufRead, BufReader, IsTerminal};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, bail};
-use clap::{Args, Parser, Subcommand};
+use clap::Args;
 use ctr_replay::fk::{FkConfig, run_fk};
-use ctr_robot::TubeSet;
 
-/// Replay logged CTR sessions through the controllers, and evaluate the robot model.
-#[derive(Debug, Parser)]
-#[command(name = "ctr-replay", version, about, long_about = None)]
-pub struct Cli {
-    #[command(subcommand)]
-    command: Command,
-}
-
-#[derive(Debug, Subcommand)]
-enum Command {
-    /// Forward kinematics: tip, tube ends, backbone, tip Jacobian and base torsion of joint
-    /// values read as CSV, one JSON object per row on stdout.
-    ///
-    /// Input: a header `l1,l2,l3,a1,a2,a3` (any order; mm and rad), then one configuration per
-    /// line; blank lines and lines starting with `#` are skipped. A row that fails to parse, is
-    /// outside the joint limits or does not converge prints `{"row":k,"line":n,"error":...}` (or
-    /// `"converged":false`) and the other rows go on. Exit status: 0 if every row succeeded,
-    /// 1 if some row failed, 2 if the input could not be read at all.
-    Fk(FkArgs),
-}
+use super::load_tube_set;
 
 #[derive(Debug, Args)]
-struct FkArgs {
+pub struct FkArgs {
     /// Tube set: a built-in name (`1` or `2`, the paper's Table I) or a TOML file.
     #[arg(long, value_name = "1|2|PATH")]
     tube_set: String,
@@ -51,13 +30,7 @@ impl TryFrom<&FkArgs> for FkConfig {
     type Error = anyhow::Error;
 
     fn try_from(args: &FkArgs) -> anyhow::Result<Self> {
-        let tube_set = TubeSet::load(&args.tube_set).with_context(|| {
-            format!(
-                "--tube-set {}: not a built-in tube set ({}) nor a valid tube-set file",
-                args.tube_set,
-                ctr_robot::tube_set::BUILTIN_TUBE_SETS.join(", ")
-            )
-        })?;
+        let tube_set = load_tube_set(&args.tube_set)?;
         if args.samples < 2 {
             bail!(
                 "--samples {} must be at least 2 (the base and the tip)",
@@ -78,14 +51,8 @@ impl TryFrom<&FkArgs> for FkConfig {
     }
 }
 
-/// Run the parsed command line.
-pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
-    match cli.command {
-        Command::Fk(args) => fk(&args),
-    }
-}
-
-fn fk(args: &FkArgs) -> anyhow::Result<ExitCode> {
+/// Run `ctr-replay fk`.
+pub fn run(args: &FkArgs) -> anyhow::Result<ExitCode> {
     let config = FkConfig::try_from(args)?;
     let (reader, name): (Box<dyn BufRead>, String) = match &args.joints {
         None => {

@@ -1,0 +1,351 @@
+//! Algorithm 1 of the paper: per waypoint, append `p_k*` to the desired shape, solve the QP,
+//! evaluate the tip error with the full model, fall back to the DLS tip controller above
+//! `ẽ_tip`, update `q`. The DLS tip controller runs on its own through the same interface, so
+//! every controller reports the same step record.
+
+use std::time::{Duration, Instant};
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use super::desired::{BACKBONE_SAMPLING_MM, DesiredShape};
+use super::dls::{DlsSettings, dls_to_target, project_into_limits};
+use super::qp::{QpController, QpProblem, QpSettings, QpStatus};
+use super::shape_points::dense_arclengths;
+use crate::error::{Result, RobotError};
+use crate::kinematics::{Model, Shape};
+use crate::limits::JointLimits;
+
+/// Which controller drives the robot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerKind {
+    /// The DLS tip controller (eq. 18).
+    Dls,
+    /// The QP controller without the shape term (`c2 = 0`).
+    QpTip,
+    /// The QP shape controller.
+    QpShape,
+}
+
+impl ControllerKind {
+    /// All three, in the order the study reports them.
+    pub const ALL: [ControllerKind; 3] = [
+        ControllerKind::Dls,
+        ControllerKind::QpTip,
+        ControllerKind::QpShape,
+    ];
+
+    /// The key used in files and on the command line: `dls`, `qp-tip`, `qp-shape`.
+    pub fn key(self) -> &'static str {
+        match self {
+            ControllerKind::Dls => "dls",
+            ControllerKind::QpTip => "qp-tip",
+            ControllerKind::QpShape => "qp-shape",
+        }
+    }
+}
+
+impl std::str::FromStr for ControllerKind {
+    type Err = RobotError;
+
+    fn from_str(s: &str) -> Result<Self> {
+        ControllerKind::ALL
+            .into_iter()
+            .find(|k| k.key() == s)
+            .ok_or_else(|| {
+                RobotError::BadRequest(format!(
+                    "unknown controller `{s}`: expected dls, qp-tip or qp-shape"
+                ))
+            })
+    }
+}
+
+/// Settings of Algorithm 1 itself.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AlgorithmSettings {
+    /// `ẽ_tip`: fall back to DLS when the QP step leaves a larger tip error (mm). Default 3.
+    pub fallback_tip_error_mm: f64,
+    /// Spacing of the backbone samples of the evaluation shape error (mm). Default 1.
+    pub evaluation_spacing_mm: f64,
+}
+
+impl Default for AlgorithmSettings {
+    fn default() -> Self {
+        Self {
+            fallback_tip_error_mm: 3.0,
+            evaluation_spacing_mm: 1.0,
+        }
+    }
+}
+
+/// Every controller's settings: one TOML file with `[dls]`, `[qp]`, `[algorithm]` tables, each
+/// optional and partial.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct ControllerSettings {
+    /// The DLS tip controller (also the fallback).
+    pub dls: DlsSettings,
+    /// The QP controllers (`qp-tip` uses these with `c2 = 0`).
+    pub qp: QpSettings,
+    /// Algorithm 1.
+    pub algorithm: AlgorithmSettings,
+}
+
+impl ControllerSettings {
+    /// The paper's settings for a built-in tube set name (its DLS weights), for `n` tubes.
+    pub fn paper(tube_set: &str, n: usize) -> Self {
+        Self {
+            dls: DlsSettings::paper(tube_set, n),
+            ..Self::default()
+        }
+    }
+
+    /// Check everything for an `n`-tube robot.
+    pub fn validate(&self, n: usize) -> Result<()> {
+        self.dls.validate(n)?;
+        self.qp.validate()?;
+        let a = &self.algorithm;
+        if !(a.fallback_tip_error_mm.is_finite() && a.fallback_tip_error_mm > 0.0) {
+            return Err(RobotError::BadRequest(format!(
+                "algorithm settings: fallback_tip_error_mm = {} must be positive",
+                a.fallback_tip_error_mm
+            )));
+        }
+        if !(a.evaluation_spacing_mm.is_finite() && a.evaluation_spacing_mm > 0.0) {
+            return Err(RobotError::BadRequest(format!(
+                "algorithm settings: evaluation_spacing_mm = {} must be positive",
+                a.evaluation_spacing_mm
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// What one waypoint's step did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepReport {
+    /// The controller being run.
+    pub controller: ControllerKind,
+    /// The controller whose step was applied (DLS on a fallback).
+    pub used: ControllerKind,
+    /// Whether Algorithm 1 fell back to DLS.
+    pub fallback: bool,
+    /// The QP's status (None for the DLS controller).
+    pub qp_status: Option<QpStatus>,
+    /// DLS iterations (0 when DLS did not run).
+    pub dls_iterations: u32,
+    /// The QP's tip error before any fallback (mm); None for DLS.
+    pub qp_tip_error_mm: Option<f64>,
+    /// Tip error after the step, full model (mm).
+    pub tip_error_mm: f64,
+    /// Mean distance at the controller's shape points after the step (at the new tube ends'
+    /// placement) (mm).
+    pub shape_error_points_mm: f64,
+    /// The evaluation metric: mean distance over the backbone every 1 mm (mm).
+    pub shape_error_mm: f64,
+    /// Wall time of the control step: model, Jacobians, QP, full-model check, fallback.
+    pub solve_time: Duration,
+    /// Joint values after the step.
+    pub q: Vec<f64>,
+    /// Tip after the step (mm).
+    pub tip_mm: Vector3<f64>,
+    /// The backbone after the step at the evaluation arclengths (base excluded) (mm).
+    pub backbone_mm: Vec<Vector3<f64>>,
+}
+
+/// One controller following waypoints from `q_init` (Algorithm 1).
+#[derive(Debug)]
+pub struct ShapeControl<'m> {
+    model: &'m Model,
+    limits: JointLimits,
+    kind: ControllerKind,
+    settings: ControllerSettings,
+    qp: Option<QpController>,
+    q: Vec<f64>,
+    guess: Vec<f64>,
+    desired: DesiredShape,
+}
+
+impl<'m> ShapeControl<'m> {
+    /// Start at `q_init` (inside `limits`), with the desired shape initialised to the backbone
+    /// there.
+    pub fn new(
+        model: &'m Model,
+        limits: JointLimits,
+        kind: ControllerKind,
+        settings: ControllerSettings,
+        q_init: &[f64],
+    ) -> Result<Self> {
+        settings.validate(model.n_tubes())?;
+        limits.check(q_init)?;
+        let qp = match kind {
+            ControllerKind::Dls => None,
+            ControllerKind::QpTip => {
+                Some(QpController::new(settings.qp.tip_only(), limits.clone())?)
+            }
+            ControllerKind::QpShape => {
+                Some(QpController::new(settings.qp.clone(), limits.clone())?)
+            }
+        };
+        let initial = dense_arclengths(q_init[0], BACKBONE_SAMPLING_MM);
+        let shape = model.shape(q_init, None, &initial)?;
+        let mut points = vec![Vector3::zeros()];
+        points.extend(shape.samples.iter().map(|p| p.position_mm));
+        Ok(Self {
+            model,
+            limits,
+            kind,
+            settings,
+            qp,
+            q: q_init.to_vec(),
+            guess: shape.torsion.torsion_base_rad_per_mm,
+            desired: DesiredShape::from_points(&points),
+        })
+    }
+
+    /// The current joint values.
+    pub fn q(&self) -> &[f64] {
+        &self.q
+    }
+
+    /// The desired shape so far.
+    pub fn desired(&self) -> &DesiredShape {
+        &self.desired
+    }
+
+    /// Drive to the next waypoint, with `desired_point_mm` appended to the desired shape
+    /// (the waypoint itself in the simulation study; a smoothed command when replaying).
+    pub fn step_with_desired(
+        &mut self,
+        target_mm: Vector3<f64>,
+        desired_point_mm: Vector3<f64>,
+    ) -> Result<StepReport> {
+        self.desired.push(desired_point_mm);
+        let start = Instant::now();
+        let n = self.model.n_tubes();
+        let mut report_qp = None;
+        let mut qp_tip_error = None;
+        let mut dls_iterations = 0;
+        let mut fallback = false;
+        let (q_next, check) = match self.qp.as_mut() {
+            Some(qp) => {
+                let s_fixed = qp.settings().shape_points.arclengths_mm(&self.q[..n]);
+                let (shape, jac) =
+                    self.model
+                        .shape_with_jacobians(&self.q, Some(&self.guess), &s_fixed)?;
+                let points: Vec<Vector3<f64>> =
+                    shape.samples.iter().map(|p| p.position_mm).collect();
+                let targets: Vec<Vector3<f64>> =
+                    s_fixed.iter().map(|&s| self.desired.point_at(s)).collect();
+                let problem = QpProblem {
+                    q: &self.q,
+                    tip_mm: shape.tip_mm,
+                    tip_jacobian: &jac.tip,
+                    target_mm,
+                    points_mm: &points,
+                    point_jacobians: &jac.samples,
+                    point_targets_mm: &targets,
+                };
+                let step = qp.solve(&problem)?;
+                report_qp = Some(step.status);
+                let mut q_try: Vec<f64> = self.q.iter().zip(&step.dq).map(|(a, b)| a + b).collect();
+                project_into_limits(&mut q_try, &self.limits);
+                let check =
+                    self.model
+                        .shape(&q_try, Some(&shape.torsion.torsion_base_rad_per_mm), &[])?;
+                let err = (check.tip_mm - target_mm).norm();
+                qp_tip_error = Some(err);
+                let usable = step.status.is_solved()
+                    && check.converged()
+                    && err <= self.settings.algorithm.fallback_tip_error_mm;
+                if usable {
+                    (q_try, Some(check))
+                } else {
+                    fallback = true;
+                    let out = dls_to_target(
+                        self.model,
+                        &self.limits,
+                        &self.settings.dls,
+                        &self.q,
+                        Some(&self.guess),
+                        &target_mm,
+                    )?;
+                    dls_iterations = out.iterations;
+                    (out.q, None)
+                }
+            }
+            None => {
+                let out = dls_to_target(
+                    self.model,
+                    &self.limits,
+                    &self.settings.dls,
+                    &self.q,
+                    Some(&self.guess),
+                    &target_mm,
+                )?;
+                dls_iterations = out.iterations;
+                (out.q, None)
+            }
+        };
+        let solve_time = start.elapsed();
+        // Evaluation (not timed): the backbone every 1 mm, and the m points at the new ends.
+        let warm = check
+            .as_ref()
+            .map_or(&self.guess, |c| &c.torsion.torsion_base_rad_per_mm)
+            .clone();
+        let eval_s = dense_arclengths(q_next[0], self.settings.algorithm.evaluation_spacing_mm);
+        let shape = self.model.shape(&q_next, Some(&warm), &eval_s)?;
+        let shape_error_mm = mean_distance(&shape, &eval_s, &self.desired);
+        let point_s = self.settings.qp.shape_points.arclengths_mm(&q_next[..n]);
+        let points = self.model.shape(
+            &q_next,
+            Some(&shape.torsion.torsion_base_rad_per_mm),
+            &point_s,
+        )?;
+        let shape_error_points_mm = mean_distance(&points, &point_s, &self.desired);
+        let used = if fallback || self.kind == ControllerKind::Dls {
+            ControllerKind::Dls
+        } else {
+            self.kind
+        };
+        self.q = q_next;
+        self.guess = shape.torsion.torsion_base_rad_per_mm.clone();
+        Ok(StepReport {
+            controller: self.kind,
+            used,
+            fallback,
+            qp_status: report_qp,
+            dls_iterations,
+            qp_tip_error_mm: qp_tip_error,
+            tip_error_mm: (shape.tip_mm - target_mm).norm(),
+            shape_error_points_mm,
+            shape_error_mm,
+            solve_time,
+            q: self.q.clone(),
+            tip_mm: shape.tip_mm,
+            backbone_mm: shape.samples.iter().map(|p| p.position_mm).collect(),
+        })
+    }
+
+    /// Drive to the next waypoint, appending it to the desired shape (Algorithm 1 line 3).
+    pub fn step(&mut self, target_mm: Vector3<f64>) -> Result<StepReport> {
+        self.step_with_desired(target_mm, target_mm)
+    }
+}
+
+/// Mean distance between the backbone samples (at `s`) and the desired shape at the same
+/// arclengths.
+fn mean_distance(shape: &Shape, s: &[f64], desired: &DesiredShape) -> f64 {
+    if s.is_empty() {
+        return 0.0;
+    }
+    shape
+        .samples
+        .iter()
+        .zip(s)
+        .map(|(p, &si)| (p.position_mm - desired.point_at(si)).norm())
+        .sum::<f64>()
+        / s.len() as f64
+}
