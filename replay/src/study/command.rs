@@ -78,7 +78,7 @@ pub fn run_and_write(
 
 fn tube_set_label(config: &StudyConfig) -> String {
     match config.tube_set_label.as_str() {
-        "1" | "2" => format!("tube set {}", config.tube_set_label),
+        "1" | "2" => config.tube_set_label.clone(),
         _ => config.tube_set.name.clone(),
     }
 }

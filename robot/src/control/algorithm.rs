@@ -229,6 +229,17 @@ impl<'m> ShapeControl<'m> {
         let mut qp_tip_error = None;
         let mut dls_iterations = 0;
         let mut fallback = false;
+        // The DLS step from q_k: the DLS controller's own, or Algorithm 1's fallback.
+        let dls_from_current = || {
+            dls_to_target(
+                self.model,
+                &self.limits,
+                &self.settings.dls,
+                &self.q,
+                Some(&self.guess),
+                &target_mm,
+            )
+        };
         let (q_next, check) = match self.qp.as_mut() {
             Some(qp) => {
                 let s_fixed = qp.settings().shape_points.arclengths_mm(&self.q[..n]);
@@ -264,27 +275,13 @@ impl<'m> ShapeControl<'m> {
                     (q_try, Some(check))
                 } else {
                     fallback = true;
-                    let out = dls_to_target(
-                        self.model,
-                        &self.limits,
-                        &self.settings.dls,
-                        &self.q,
-                        Some(&self.guess),
-                        &target_mm,
-                    )?;
+                    let out = dls_from_current()?;
                     dls_iterations = out.iterations;
                     (out.q, None)
                 }
             }
             None => {
-                let out = dls_to_target(
-                    self.model,
-                    &self.limits,
-                    &self.settings.dls,
-                    &self.q,
-                    Some(&self.guess),
-                    &target_mm,
-                )?;
+                let out = dls_from_current()?;
                 dls_iterations = out.iterations;
                 (out.q, None)
             }
