@@ -5,9 +5,11 @@
 //! length at a bound whose step would push it further is held there, and consecutive tubes
 //! whose gap is at `eps` and would shrink are moved together; that iteration's step is solved
 //! over the remaining free directions (an active-set DLS). What still crosses a limit is
-//! projected back. A step that does not reduce the tip error is halved (up to four times):
-//! the forward map has kinks where a tube's curved part starts to leave the insertion point,
-//! and the undamped iteration can oscillate across them indefinitely.
+//! projected back. A step that increases the tip error is halved (up to four times): the
+//! forward map has kinks where a tube's curved part starts to leave the insertion point, and
+//! the plain iteration can oscillate across them indefinitely. The columns of a fully
+//! retracted outer tube are taken just outside the insertion point (look-ahead), so the
+//! iteration can bring such a tube out at a better angle.
 
 use nalgebra::{DMatrix, DVector, Vector3};
 use serde::{Deserialize, Serialize};
@@ -128,10 +130,13 @@ pub fn dls_to_target(
                 torsion_guess: shape.torsion.torsion_base_rad_per_mm,
             });
         }
-        let dq = active_set_step(&jac.tip, &err, &q, limits, settings);
+        let jac_tip =
+            look_ahead_jacobian(model, &q, &jac.tip, &shape.torsion.torsion_base_rad_per_mm)?;
+        let dq = active_set_step(&jac_tip, &err, &q, limits, settings);
         // Step-length safeguard: the forward map has kinks (where a curved part starts to
         // leave the insertion point, l_i = L_c,i), across which the plain iteration can
-        // oscillate; halve the step until the tip error decreases.
+        // oscillate; halve the step until the tip error does not increase (equal is accepted:
+        // rotating a retracted tube changes nothing yet, but prepares its extension).
         let mut accepted = None;
         let mut alpha = 1.0;
         for _ in 0..=MAX_HALVINGS {
@@ -140,14 +145,14 @@ pub fn dls_to_target(
             let warm = shape.torsion.torsion_base_rad_per_mm.clone();
             let (s_try, j_try) = model.shape_with_jacobians(&q_try, Some(&warm), &[])?;
             let e_try = s_try.tip_mm - target_mm;
-            if e_try.norm() < tip_error_mm {
+            if e_try.norm() <= tip_error_mm {
                 accepted = Some((q_try, s_try, j_try, e_try));
                 break;
             }
             alpha *= 0.5;
         }
         let Some((q_new, s_new, j_new, e_new)) = accepted else {
-            // No step along the DLS direction reduces the error: a local minimum at the
+            // Every step along the DLS direction increases the error: a local minimum at the
             // limits, or the target out of reach. Stop with what was reached.
             return Ok(DlsOutcome {
                 q,
@@ -164,6 +169,35 @@ pub fn dls_to_target(
         err = e_new;
         iterations += 1;
     }
+}
+
+/// Deployed length below which a tube counts as retracted for [`look_ahead_jacobian`] (mm).
+const RETRACTED_MM: f64 = 0.5;
+
+/// The tip Jacobian, with the columns of each retracted outer tube (`l_i < 0.5 mm`) taken at
+/// `l_i = 0.5 mm`. A tube retracted to `l_i = 0` has no effect on the shape, so its rotation's
+/// column is zero and its length's column is that of extending it at its current angle: the
+/// iteration could never find that extending it at another angle reaches the target, and
+/// stalls there (seen on tube set 2). The look-ahead columns show the DLS what the tube does
+/// once it is out.
+fn look_ahead_jacobian(
+    model: &Model,
+    q: &[f64],
+    jac: &nalgebra::Matrix3xX<f64>,
+    guess: &[f64],
+) -> Result<nalgebra::Matrix3xX<f64>> {
+    let n = q.len() / 2;
+    let mut out = jac.clone();
+    for i in 1..n {
+        if q[i] < RETRACTED_MM && q[i - 1] > RETRACTED_MM + 1e-9 {
+            let mut probe = q.to_vec();
+            probe[i] = RETRACTED_MM;
+            let (_, pj) = model.shape_with_jacobians(&probe, Some(guess), &[])?;
+            out.set_column(i, &pj.tip.column(i));
+            out.set_column(n + i, &pj.tip.column(n + i));
+        }
+    }
+    Ok(out)
 }
 
 /// Most halvings of a DLS step that does not reduce the tip error.
@@ -350,6 +384,27 @@ mod tests {
         .unwrap();
         assert!(out.converged, "{out:?}");
         assert!(limits.check(&out.q).is_ok());
+    }
+
+    #[test]
+    fn a_retracted_tube_is_brought_out_when_the_target_needs_it() {
+        // Tube 3 fully retracted (l3 = 0): its rotation has no effect there, and extending it
+        // at its current angle moves the tip away. Reaching the target needs both; without the
+        // look-ahead columns this DLS stalled at 0.2 mm (a stall seen on tube set 2 paths).
+        let (model, limits) = setup("2");
+        let q = [116.87, 55.0, 0.0, 0.36, 0.35, -2.22];
+        let target = Vector3::new(12.0, -32.4, 110.7);
+        let out = dls_to_target(
+            &model,
+            &limits,
+            &DlsSettings::paper("2", 3),
+            &q,
+            None,
+            &target,
+        )
+        .unwrap();
+        assert!(out.converged, "{out:?}");
+        assert!(out.q[2] > 0.0);
     }
 
     #[test]
