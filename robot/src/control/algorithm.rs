@@ -13,7 +13,7 @@ use super::dls::{DlsSettings, dls_to_target, project_into_limits};
 use super::qp::{QpController, QpProblem, QpSettings, QpStatus};
 use super::shape_points::dense_arclengths;
 use crate::error::{Result, RobotError};
-use crate::kinematics::{Model, Shape};
+use crate::kinematics::{BackbonePoint, Model};
 use crate::limits::JointLimits;
 
 /// Which controller drives the robot.
@@ -240,7 +240,7 @@ impl<'m> ShapeControl<'m> {
                 &target_mm,
             )
         };
-        let (q_next, check) = match self.qp.as_mut() {
+        let (q_next, warm) = match self.qp.as_mut() {
             Some(qp) => {
                 let s_fixed = qp.settings().shape_points.arclengths_mm(&self.q[..n]);
                 let (shape, jac) =
@@ -272,36 +272,30 @@ impl<'m> ShapeControl<'m> {
                     && check.converged()
                     && err <= self.settings.algorithm.fallback_tip_error_mm;
                 if usable {
-                    (q_try, Some(check))
+                    (q_try, check.torsion.torsion_base_rad_per_mm)
                 } else {
                     fallback = true;
                     let out = dls_from_current()?;
                     dls_iterations = out.iterations;
-                    (out.q, None)
+                    (out.q, out.torsion_guess)
                 }
             }
             None => {
                 let out = dls_from_current()?;
                 dls_iterations = out.iterations;
-                (out.q, None)
+                (out.q, out.torsion_guess)
             }
         };
         let solve_time = start.elapsed();
-        // Evaluation (not timed): the backbone every 1 mm, and the m points at the new ends.
-        let warm = check
-            .as_ref()
-            .map_or(&self.guess, |c| &c.torsion.torsion_base_rad_per_mm)
-            .clone();
+        // Evaluation (not timed), in one solve at q_{k+1}: the backbone every 1 mm, then the
+        // m points at the new tube ends.
         let eval_s = dense_arclengths(q_next[0], self.settings.algorithm.evaluation_spacing_mm);
-        let shape = self.model.shape(&q_next, Some(&warm), &eval_s)?;
-        let shape_error_mm = mean_distance(&shape, &eval_s, &self.desired);
         let point_s = self.settings.qp.shape_points.arclengths_mm(&q_next[..n]);
-        let points = self.model.shape(
-            &q_next,
-            Some(&shape.torsion.torsion_base_rad_per_mm),
-            &point_s,
-        )?;
-        let shape_error_points_mm = mean_distance(&points, &point_s, &self.desired);
+        let all_s: Vec<f64> = eval_s.iter().chain(&point_s).copied().collect();
+        let mut shape = self.model.shape(&q_next, Some(&warm), &all_s)?;
+        let point_samples = shape.samples.split_off(eval_s.len());
+        let shape_error_mm = mean_distance(&shape.samples, &eval_s, &self.desired);
+        let shape_error_points_mm = mean_distance(&point_samples, &point_s, &self.desired);
         let used = if fallback || self.kind == ControllerKind::Dls {
             ControllerKind::Dls
         } else {
@@ -332,14 +326,13 @@ impl<'m> ShapeControl<'m> {
     }
 }
 
-/// Mean distance between the backbone samples (at `s`) and the desired shape at the same
+/// Mean distance between backbone samples (at arclengths `s`) and the desired shape at the same
 /// arclengths.
-fn mean_distance(shape: &Shape, s: &[f64], desired: &DesiredShape) -> f64 {
+fn mean_distance(samples: &[BackbonePoint], s: &[f64], desired: &DesiredShape) -> f64 {
     if s.is_empty() {
         return 0.0;
     }
-    shape
-        .samples
+    samples
         .iter()
         .zip(s)
         .map(|(p, &si)| (p.position_mm - desired.point_at(si)).norm())

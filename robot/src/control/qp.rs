@@ -258,36 +258,12 @@ impl QpController {
         (h, g)
     }
 
-    /// Constraint rows `A Δq ≤ b`: step bounds intersected with the length limits (8), then
-    /// the gaps (9).
-    fn constraints(&self, q: &[f64]) -> (CscMatrix<f64>, Vec<f64>) {
+    /// Right-hand sides `b` of the constraint rows `A Δq ≤ b` (see [`constraint_matrix`]): step
+    /// bounds intersected with the length limits (8), then the gaps (9).
+    fn constraint_bounds(&self, q: &[f64]) -> Vec<f64> {
         let n = q.len() / 2;
         let s = &self.settings;
-        let rows = 4 * n + (n - 1);
-        // Column j of A: lengths have ±1 in their bound rows and ±1 in the gap rows.
-        let mut colptr = vec![0];
-        let mut rowval = Vec::new();
-        let mut nzval = Vec::new();
-        for j in 0..2 * n {
-            let mut entries: Vec<(usize, f64)> = vec![(2 * j, 1.0), (2 * j + 1, -1.0)];
-            if j < n {
-                // Gap row i (4n + i): −Δl_i + Δl_{i+1} ≤ l_i − l_{i+1} − eps.
-                if j >= 1 {
-                    entries.push((4 * n + j - 1, 1.0));
-                }
-                if j + 1 < n {
-                    entries.push((4 * n + j, -1.0));
-                }
-            }
-            entries.sort_by_key(|e| e.0);
-            for (r, v) in entries {
-                rowval.push(r);
-                nzval.push(v);
-            }
-            colptr.push(rowval.len());
-        }
-        let a = CscMatrix::new(rows, 2 * n, colptr, rowval, nzval);
-        let mut b = vec![0.0; rows];
+        let mut b = vec![0.0; 4 * n + (n - 1)];
         for j in 0..2 * n {
             let (up, down) = if j < n {
                 let len = self.limits.tube_lengths_mm[j];
@@ -310,7 +286,7 @@ impl QpController {
                 *x = 0.0;
             }
         }
-        (a, b)
+        b
     }
 
     /// Solve one step's QP.
@@ -332,42 +308,45 @@ impl QpController {
             });
         }
         // Upper triangle of H, column by column (dense: the pattern never changes).
-        let mut p_colptr = vec![0];
-        let mut p_rowval = Vec::new();
-        let mut p_nzval = Vec::new();
-        for j in 0..nv {
-            for i in 0..=j {
-                p_rowval.push(i);
-                p_nzval.push(h[(i, j)]);
-            }
-            p_colptr.push(p_rowval.len());
-        }
-        let (a, b) = self.constraints(problem.q);
+        let p_nzval: Vec<f64> = (0..nv)
+            .flat_map(|j| (0..=j).map(move |i| (i, j)))
+            .map(|ij| h[ij])
+            .collect();
+        let b = self.constraint_bounds(problem.q);
         let q_lin: Vec<f64> = g.iter().copied().collect();
-        let updated = match self.solver.as_mut() {
-            Some(solver) => {
-                solver.update_P(&p_nzval).is_ok()
-                    && solver.update_q(&q_lin).is_ok()
-                    && solver.update_b(&b).is_ok()
-            }
-            None => false,
-        };
-        if !updated {
-            let p_mat = CscMatrix::new(nv, nv, p_colptr, p_rowval, p_nzval);
-            let cones = [SupportedConeT::NonnegativeConeT(b.len())];
-            let solver = DefaultSolver::new(&p_mat, &q_lin, &a, &b, &cones, solver_settings())
+        // Reuse the solver built at an earlier step (same sparsity, new values) when Clarabel
+        // accepts the update; build one otherwise.
+        let reused = self.solver.take().and_then(|mut solver| {
+            let ok = solver.update_P(&p_nzval).is_ok()
+                && solver.update_q(&q_lin).is_ok()
+                && solver.update_b(&b).is_ok();
+            ok.then_some(solver)
+        });
+        let solver = match reused {
+            Some(solver) => solver,
+            None => {
+                let p_mat = CscMatrix::new(
+                    nv,
+                    nv,
+                    upper_triangle_colptr(nv),
+                    upper_triangle_rowval(nv),
+                    p_nzval,
+                );
+                let cones = [SupportedConeT::NonnegativeConeT(b.len())];
+                DefaultSolver::new(
+                    &p_mat,
+                    &q_lin,
+                    &constraint_matrix(nv / 2),
+                    &b,
+                    &cones,
+                    solver_settings(),
+                )
                 .map_err(|e| {
                     RobotError::BadRequest(format!("qp: Clarabel refused the problem: {e}"))
-                })?;
-            self.solver = Some(solver);
-        }
-        let Some(solver) = self.solver.as_mut() else {
-            return Ok(QpStep {
-                dq: vec![0.0; nv],
-                status: QpStatus::NumericalError,
-                iterations: 0,
-            });
+                })?
+            }
         };
+        let solver = self.solver.insert(solver);
         solver.solve();
         let status = QpStatus::from_clarabel(solver.solution.status);
         let iterations = solver.solution.iterations;
@@ -386,6 +365,44 @@ impl QpController {
             iterations,
         })
     }
+}
+
+/// Column pointers of a dense upper-triangular `nv x nv` matrix in CSC form.
+fn upper_triangle_colptr(nv: usize) -> Vec<usize> {
+    (0..=nv).map(|j| j * (j + 1) / 2).collect()
+}
+
+/// Row indices of a dense upper-triangular `nv x nv` matrix in CSC form.
+fn upper_triangle_rowval(nv: usize) -> Vec<usize> {
+    (0..nv).flat_map(|j| 0..=j).collect()
+}
+
+/// The constraint matrix `A` for `n` tubes (constant across steps): rows `2j`, `2j + 1` bound
+/// `±Δq_j`; row `4n + i` is the gap `−Δl_i + Δl_{i+1}`.
+fn constraint_matrix(n: usize) -> CscMatrix<f64> {
+    let rows = 4 * n + (n - 1);
+    let mut colptr = vec![0];
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    for j in 0..2 * n {
+        let mut entries: Vec<(usize, f64)> = vec![(2 * j, 1.0), (2 * j + 1, -1.0)];
+        if j < n {
+            // Gap row i (4n + i): −Δl_i + Δl_{i+1} ≤ l_i − l_{i+1} − eps.
+            if j >= 1 {
+                entries.push((4 * n + j - 1, 1.0));
+            }
+            if j + 1 < n {
+                entries.push((4 * n + j, -1.0));
+            }
+        }
+        entries.sort_by_key(|e| e.0);
+        for (r, v) in entries {
+            rowval.push(r);
+            nzval.push(v);
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(rows, 2 * n, colptr, rowval, nzval)
 }
 
 fn solver_settings() -> DefaultSettings<f64> {
