@@ -47,7 +47,7 @@ fn mean_std(values: &[f64]) -> MeanStd {
 }
 
 /// Median (mean of the middle two for an even count); NaN for no values.
-fn median(values: &[f64]) -> f64 {
+pub(crate) fn median(values: &[f64]) -> f64 {
     let mut sorted = values.to_vec();
     sorted.sort_by(f64::total_cmp);
     let n = sorted.len();

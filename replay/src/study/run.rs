@@ -11,6 +11,7 @@ use ctr_robot::{
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
+use super::output::median;
 use super::records::{BackboneTrace, PathRecord, WaypointRecord};
 use crate::error::{ReplayError, Result};
 use crate::paths::{PathSettings, TipPath, Workspace, WorkspaceSettings, generate_paths};
@@ -198,7 +199,7 @@ fn run_path(
         if !waypoints.is_empty() {
             rec.fallback_pct = 100.0 * f64::from(rec.fallbacks) / waypoints.len() as f64;
             rec.mean_time_ms = times.iter().sum::<f64>() / times.len() as f64;
-            rec.median_time_ms = median(&mut times);
+            rec.median_time_ms = median(&times);
         }
         out.paths.push(rec);
         if traced {
@@ -211,20 +212,6 @@ fn run_path(
         }
     }
     Ok(out)
-}
-
-/// The median of `v` (sorted in place); NaN for an empty slice.
-pub fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 /// Per-path reduction of the maximum shape error against the DLS run of the same path.
@@ -251,9 +238,9 @@ mod tests {
 
     #[test]
     fn median_and_reductions() {
-        assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(&mut [4.0, 1.0, 2.0, 3.0]), 2.5);
-        assert!(median(&mut []).is_nan());
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert!(median(&[]).is_nan());
         let rec = |path, c: &str, e| PathRecord {
             path,
             controller: c.into(),
