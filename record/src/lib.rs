@@ -1,4 +1,37 @@
-//! `ctr-record`: Records teleoperated CTR sessions into MCAP.
+//! `ctr-record`: records teleoperated CTR sessions into MCAP files that ROS 2 tools and
+//! Foxglove open as they are.
 //!
-//! Nothing is built here yet: the subcommands arrive with later issues, and the binary lists
-//! none until then.
+//! Devices implement [`Source`]; the [`Recorder`] runs each on its own thread with a bounded
+//! queue, stamps log times with a [`Clock`], writes on the calling thread, closes a chunk at
+//! least every second and finishes the file cleanly on SIGINT/SIGTERM. [`SimSession`] drives
+//! the simulated phantom bench (`ctr_bench`) through the same pipeline.
+//!
+//! ```no_run
+//! use ctr_record::{SimSession, SimArgs, StopSignal};
+//! let session = SimSession::new(SimArgs {
+//!     scenario: "sample_logs/scenarios/target1.toml".into(),
+//!     out: "/tmp/target1.mcap".into(),
+//!     ..SimArgs::default()
+//! })?;
+//! let report = session.run(&StopSignal::new(), |_snapshot, _session_s| {})?;
+//! println!("{} messages", report.snapshot.channels.iter().map(|c| c.written).sum::<u64>());
+//! # Ok::<(), ctr_record::RecordError>(())
+//! ```
+
+pub mod clock;
+pub mod error;
+pub mod pipeline;
+pub mod queue;
+pub mod session;
+pub mod signals;
+pub mod sim;
+pub mod source;
+pub mod status;
+pub mod synthetic;
+
+pub use clock::Clock;
+pub use error::{RecordError, Result};
+pub use pipeline::{PipelineSettings, Recorder, RecordingReport, Snapshot};
+pub use queue::Overflow;
+pub use session::{SimArgs, SimSession};
+pub use source::{ChannelSpec, Publisher, Source, StopSignal};

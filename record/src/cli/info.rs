@@ -1,0 +1,200 @@
+//! `ctr-record info`: what a recording holds: topics, types, counts, rates, metadata and
+//! attachments, and whether the file is truncated.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::Args;
+use ctr_formats::SessionReader;
+use serde_json::json;
+
+/// Arguments of `ctr-record info`.
+#[derive(Debug, Args)]
+pub struct InfoCli {
+    /// The MCAP file.
+    file: PathBuf,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+    /// Print metadata values in full (long values such as TOML texts are abbreviated).
+    #[arg(long)]
+    full: bool,
+}
+
+/// `YYYY-MM-DDTHH:MM:SS.mmmZ` for nanoseconds since the Unix epoch.
+pub fn utc(nanos: u64) -> String {
+    let secs = nanos / 1_000_000_000;
+    let ms = (nanos / 1_000_000) % 1000;
+    let days = (secs / 86_400) as i64;
+    let rem = secs % 86_400;
+    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}.{ms:03}Z",
+        rem / 3600,
+        (rem / 60) % 60,
+        rem % 60
+    )
+}
+
+fn abbreviate(v: &str, full: bool) -> String {
+    let lines = v.lines().count();
+    if full || (lines <= 1 && v.len() <= 100) {
+        return v.to_owned();
+    }
+    let first: String = v.lines().next().unwrap_or("").chars().take(60).collect();
+    format!(
+        "{first} … ({lines} lines, {} bytes; --full shows it)",
+        v.len()
+    )
+}
+
+/// Run `ctr-record info`.
+pub fn run(a: InfoCli) -> anyhow::Result<ExitCode> {
+    let reader =
+        SessionReader::open(&a.file).with_context(|| format!("reading {}", a.file.display()))?;
+    let info = reader.info();
+    let rate = |count: u64, first: u64, last: u64| {
+        if count > 1 && last > first {
+            (count - 1) as f64 / ((last - first) as f64 * 1e-9)
+        } else {
+            0.0
+        }
+    };
+    if a.json {
+        let topics: Vec<_> = info
+            .channels
+            .iter()
+            .map(|c| {
+                json!({
+                    "topic": c.topic, "type": c.type_name, "count": c.message_count,
+                    "rate_hz": rate(c.message_count, c.first_log_time_nanos, c.last_log_time_nanos),
+                    "first_log_time_nanos": c.first_log_time_nanos,
+                    "last_log_time_nanos": c.last_log_time_nanos,
+                })
+            })
+            .collect();
+        let metadata: serde_json::Map<String, serde_json::Value> = info
+            .metadata
+            .iter()
+            .map(|(n, m)| (n.clone(), json!(m)))
+            .collect();
+        let attachments: Vec<_> = info
+            .attachments
+            .iter()
+            .map(|x| json!({"name": x.name, "media_type": x.media_type, "bytes": x.len}))
+            .collect();
+        let truncation = reader.truncation().map(|t| {
+            json!({"bytes_readable": t.bytes_readable, "bytes_total": t.bytes_total, "reason": t.reason})
+        });
+        let out = json!({
+            "file": a.file.display().to_string(),
+            "profile": info.profile, "library": info.library,
+            "chunks": info.chunk_count,
+            "topics": topics, "metadata": metadata, "attachments": attachments,
+            "truncated": truncation,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    let size = std::fs::metadata(&a.file).map(|m| m.len()).unwrap_or(0);
+    println!(
+        "file:     {} ({:.1} MB)",
+        a.file.display(),
+        size as f64 / 1e6
+    );
+    println!(
+        "profile:  {}   library: {}   chunks: {}",
+        info.profile, info.library, info.chunk_count
+    );
+    let first = info
+        .channels
+        .iter()
+        .filter(|c| c.message_count > 0)
+        .map(|c| c.first_log_time_nanos)
+        .min();
+    let last = info.channels.iter().map(|c| c.last_log_time_nanos).max();
+    if let (Some(f), Some(l)) = (first, last) {
+        println!(
+            "start:    {}   duration: {:.3} s",
+            utc(f),
+            l.saturating_sub(f) as f64 * 1e-9
+        );
+    }
+    if let Some(t) = reader.truncation() {
+        println!(
+            "TRUNCATED: {} of {} bytes readable ({}); `ctr-record recover` rewrites it",
+            t.bytes_readable, t.bytes_total, t.reason
+        );
+    }
+    let tw = info
+        .channels
+        .iter()
+        .map(|c| c.topic.len())
+        .max()
+        .unwrap_or(5)
+        .max(5);
+    let yw = info
+        .channels
+        .iter()
+        .map(|c| c.type_name.len())
+        .max()
+        .unwrap_or(4)
+        .max(4);
+    println!(
+        "\n{:tw$}  {:yw$}  {:>9}  {:>9}",
+        "topic", "type", "messages", "rate Hz"
+    );
+    for c in &info.channels {
+        println!(
+            "{:tw$}  {:yw$}  {:>9}  {:>9.2}",
+            c.topic,
+            c.type_name,
+            c.message_count,
+            rate(
+                c.message_count,
+                c.first_log_time_nanos,
+                c.last_log_time_nanos
+            )
+        );
+    }
+    for (name, entries) in &info.metadata {
+        println!("\nmetadata `{name}`:");
+        for (k, v) in entries {
+            println!("  {k} = {}", abbreviate(v, a.full));
+        }
+    }
+    if !info.attachments.is_empty() {
+        println!("\nattachments:");
+        for x in &info.attachments {
+            println!("  {} ({}, {} bytes)", x.name, x.media_type, x.len);
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn utc_formats_known_instants() {
+        assert_eq!(super::utc(0), "1970-01-01T00:00:00.000Z");
+        // 2026-12-14T22:01:00Z
+        assert_eq!(
+            super::utc(1_797_285_660_000_000_000),
+            "2026-12-14T22:01:00.000Z"
+        );
+        assert_eq!(
+            super::utc(951_782_400_500_000_000),
+            "2000-02-29T00:00:00.500Z"
+        );
+    }
+}

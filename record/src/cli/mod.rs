@@ -1,0 +1,38 @@
+//! Command-line arguments of `ctr-record` and dispatch to one module per subcommand.
+
+mod info;
+mod recover;
+mod sim;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Records teleoperated CTR sessions into MCAP files that ROS 2 tools and Foxglove open as they
+/// are (profile ros2, schemas ros2msg, messages cdr).
+#[derive(Debug, Parser)]
+#[command(name = "ctr-record", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Record a session on the simulated phantom bench (robot model, controller, operator, EM
+    /// tracker and two cameras).
+    Sim(sim::SimCli),
+    /// Print a recording's topics, types, counts, rates and metadata.
+    Info(info::InfoCli),
+    /// Rewrite a truncated recording (after a crash) into a complete file.
+    Recover(recover::RecoverCli),
+}
+
+/// Run the chosen subcommand.
+pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Sim(a) => sim::run(a),
+        Command::Info(a) => info::run(a),
+        Command::Recover(a) => recover::run(a),
+    }
+}

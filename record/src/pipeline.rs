@@ -1,0 +1,336 @@
+//! The recording pipeline: one thread per source, a bounded queue per source, and the writer on
+//! the calling thread, which closes a chunk at least every `chunk_interval` so that a crash
+//! loses at most about that much, and finishes the file cleanly when the sources stop.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use ctr_formats::{ChannelId, RecordingStats, SessionWriter, WriteSettings};
+
+use crate::clock::Clock;
+use crate::error::{RecordError, Result};
+use crate::queue::{ChannelCounters, Doorbell, Encoded, Queue, bump};
+use crate::source::{ChannelSpec, Publisher, Source, StopSignal};
+
+/// Pipeline settings.
+#[derive(Debug, Clone)]
+pub struct PipelineSettings {
+    /// MCAP compression and chunk size.
+    pub write: WriteSettings,
+    /// A chunk is closed at least this often (wall time).
+    pub chunk_interval: Duration,
+    /// How often the progress callback runs.
+    pub progress_interval: Duration,
+}
+
+impl Default for PipelineSettings {
+    fn default() -> Self {
+        Self {
+            write: WriteSettings::default(),
+            chunk_interval: Duration::from_secs(1),
+            progress_interval: Duration::from_millis(500),
+        }
+    }
+}
+
+/// Counters of one channel at a moment.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChannelSnapshot {
+    /// Topic.
+    pub topic: String,
+    /// Messages written so far.
+    pub written: u64,
+    /// Messages dropped so far.
+    pub dropped: u64,
+    /// Payload bytes written so far.
+    pub bytes: u64,
+}
+
+/// The pipeline's state for a progress display.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    /// Wall time since the pipeline started.
+    pub elapsed: Duration,
+    /// Per channel, in registration order.
+    pub channels: Vec<ChannelSnapshot>,
+    /// Bytes waiting in queues.
+    pub queued_bytes: usize,
+    /// Chunks closed so far.
+    pub chunks: u64,
+}
+
+/// What a finished recording contains.
+#[derive(Debug, Clone)]
+pub struct RecordingReport {
+    /// The file written.
+    pub path: PathBuf,
+    /// Final counters.
+    pub snapshot: Snapshot,
+    /// Errors of sources that failed (the file is still finished with everything written).
+    pub source_errors: Vec<String>,
+    /// Whether the recording ended because the stop signal was raised.
+    pub stopped: bool,
+}
+
+struct Registered {
+    source: Box<dyn Source>,
+    queue: Arc<Queue>,
+    publisher: Publisher,
+}
+
+/// A recording in preparation: the output file is open, sources are added, then `run`.
+pub struct Recorder {
+    path: PathBuf,
+    writer: SessionWriter<BufWriter<File>>,
+    settings: PipelineSettings,
+    clock: Clock,
+    doorbell: Arc<Doorbell>,
+    channels: Vec<(ChannelSpec, ChannelId)>,
+    counters: Vec<Arc<ChannelCounters>>,
+    sources: Vec<Registered>,
+}
+
+impl std::fmt::Debug for Recorder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Recorder")
+            .field("path", &self.path)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Recorder {
+    /// Create the output file (so an unwritable path fails before any device starts).
+    pub fn create(path: &Path, settings: PipelineSettings, clock: Clock) -> Result<Self> {
+        if settings.chunk_interval.is_zero() {
+            return Err(RecordError::BadSetting {
+                field: "chunk_interval".into(),
+                reason: "must be positive".into(),
+            });
+        }
+        let writer = SessionWriter::create(path, &settings.write)?;
+        Ok(Self {
+            path: path.to_owned(),
+            writer,
+            settings,
+            clock,
+            doorbell: Arc::default(),
+            channels: Vec::new(),
+            counters: Vec::new(),
+            sources: Vec::new(),
+        })
+    }
+
+    /// The clock stamping log times.
+    pub fn clock(&self) -> &Clock {
+        &self.clock
+    }
+
+    /// Write a metadata record now (before the first chunk, so a recovered file keeps it).
+    pub fn write_metadata(&mut self, name: &str, entries: &BTreeMap<String, String>) -> Result<()> {
+        self.writer.write_metadata(name, entries)?;
+        Ok(())
+    }
+
+    /// Store an attachment now.
+    pub fn attach(
+        &mut self,
+        name: &str,
+        media_type: &str,
+        log_time_nanos: u64,
+        data: &[u8],
+    ) -> Result<()> {
+        self.writer.attach(name, media_type, log_time_nanos, data)?;
+        Ok(())
+    }
+
+    /// Register a source and its channels. A topic may be published by one source only.
+    pub fn add_source(&mut self, source: Box<dyn Source>) -> Result<()> {
+        let name = source.name().to_owned();
+        let mut local = Vec::new();
+        let mut counters = Vec::new();
+        for spec in source.channels() {
+            if self.channels.iter().any(|(c, _)| c.topic == spec.topic) {
+                return Err(RecordError::Source {
+                    source_name: name,
+                    reason: format!(
+                        "topic {} is already published by another source",
+                        spec.topic
+                    ),
+                });
+            }
+            let id = self
+                .writer
+                .add_channel_for_type(&spec.topic, spec.type_name)?;
+            let counter = Arc::new(ChannelCounters::default());
+            local.push((self.channels.len(), spec.topic.clone()));
+            counters.push(Arc::clone(&counter));
+            self.counters.push(counter);
+            self.channels.push((spec, id));
+        }
+        let queue = Arc::new(Queue::new(
+            source.queue_bytes(),
+            source.overflow(),
+            Arc::clone(&self.doorbell),
+        ));
+        let publisher = Publisher::new(
+            name,
+            local,
+            counters,
+            Arc::clone(&queue),
+            self.clock.clone(),
+        );
+        self.sources.push(Registered {
+            source,
+            queue,
+            publisher,
+        });
+        Ok(())
+    }
+
+    fn snapshot(&self, start: Instant, chunks: u64) -> Snapshot {
+        Snapshot {
+            elapsed: start.elapsed(),
+            channels: self
+                .channels
+                .iter()
+                .zip(&self.counters)
+                .map(|((spec, _), c)| ChannelSnapshot {
+                    topic: spec.topic.clone(),
+                    written: c.written.load(Ordering::Relaxed),
+                    dropped: c.dropped.load(Ordering::Relaxed),
+                    bytes: c.bytes.load(Ordering::Relaxed),
+                })
+                .collect(),
+            queued_bytes: self.sources.iter().map(|s| s.queue.queued_bytes()).sum(),
+            chunks,
+        }
+    }
+
+    /// Run every source on its own thread and write until all have finished (or `stop` is
+    /// raised and they have wound down), then finish the file with the recording statistics.
+    pub fn run(
+        mut self,
+        stop: &StopSignal,
+        mut progress: impl FnMut(&Snapshot),
+    ) -> Result<RecordingReport> {
+        let start = Instant::now();
+        let mut sources = std::mem::take(&mut self.sources);
+        let queues: Vec<Arc<Queue>> = sources.iter().map(|s| Arc::clone(&s.queue)).collect();
+        let mut write_error: Option<RecordError> = None;
+        let mut chunks = 0u64;
+        let mut source_errors = Vec::new();
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = sources
+                .iter_mut()
+                .map(|reg| {
+                    let source_stop = stop.clone();
+                    let name = reg.source.name().to_owned();
+                    let queue = Arc::clone(&reg.queue);
+                    let spawned = std::thread::Builder::new().name(name.clone()).spawn_scoped(
+                        scope,
+                        move || {
+                            let result = reg.source.run(&mut reg.publisher, &source_stop);
+                            if result.is_err() {
+                                // One failing device ends the session; the others wind down.
+                                source_stop.stop();
+                            }
+                            reg.queue.close();
+                            result
+                        },
+                    );
+                    if spawned.is_err() {
+                        stop.stop();
+                        queue.close();
+                    }
+                    (name, spawned)
+                })
+                .collect();
+            let mut batch: Vec<Encoded> = Vec::new();
+            let mut last_chunk = Instant::now();
+            let mut last_progress = Instant::now();
+            loop {
+                self.doorbell.wait(Duration::from_millis(20));
+                // Done is checked before draining so nothing queued after the check is missed.
+                let all_done = queues.iter().all(|q| q.is_done());
+                for q in &queues {
+                    q.drain_into(&mut batch);
+                }
+                batch.sort_by_key(|m| m.log_time_nanos);
+                for m in batch.drain(..) {
+                    if write_error.is_some() {
+                        continue;
+                    }
+                    let id = self.channels[m.channel].1;
+                    match self.writer.write_encoded(
+                        id,
+                        m.log_time_nanos,
+                        m.publish_time_nanos,
+                        &m.data,
+                    ) {
+                        Ok(()) => {
+                            let c = &self.counters[m.channel];
+                            bump(&c.written, 1);
+                            bump(&c.bytes, m.data.len() as u64);
+                        }
+                        Err(e) => {
+                            write_error = Some(e.into());
+                            stop.stop();
+                        }
+                    }
+                }
+                if write_error.is_none() && last_chunk.elapsed() >= self.settings.chunk_interval {
+                    match self.writer.end_chunk() {
+                        Ok(()) => chunks += 1,
+                        Err(e) => {
+                            write_error = Some(e.into());
+                            stop.stop();
+                        }
+                    }
+                    last_chunk = Instant::now();
+                }
+                if last_progress.elapsed() >= self.settings.progress_interval {
+                    progress(&self.snapshot(start, chunks));
+                    last_progress = Instant::now();
+                }
+                if all_done {
+                    break;
+                }
+            }
+            for (name, handle) in handles {
+                match handle {
+                    Err(e) => {
+                        source_errors.push(format!("{name}: could not start its thread: {e}"))
+                    }
+                    Ok(h) => match h.join() {
+                        Ok(Ok(())) => {}
+                        Ok(Err(e)) => source_errors.push(e.to_string()),
+                        Err(_) => source_errors.push(RecordError::ThreadPanicked(name).to_string()),
+                    },
+                }
+            }
+        });
+        if let Some(e) = write_error {
+            return Err(e);
+        }
+        let snapshot = self.snapshot(start, chunks);
+        let mut stats = RecordingStats::default();
+        for ch in &snapshot.channels {
+            stats.record(&ch.topic, ch.written, ch.dropped);
+        }
+        self.writer
+            .write_metadata(ctr_formats::RECORDING_STATS, &stats.to_entries())?;
+        self.writer.finish()?;
+        progress(&snapshot);
+        Ok(RecordingReport {
+            path: self.path,
+            snapshot,
+            source_errors,
+            stopped: stop.is_stopped(),
+        })
+    }
+}

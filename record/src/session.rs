@@ -1,0 +1,219 @@
+//! A simulated session, from its arguments to the finished file: the scenario, tube set and
+//! controller settings are loaded and checked first, then the output file is created (so an
+//! unwritable path fails before any device starts), the metadata is written, and the bench
+//! runs through the recording pipeline.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
+
+use ctr_bench::{Bench, Scenario};
+use ctr_formats::{SessionMetadata, WriteSettings};
+use ctr_robot::{ControllerKind, ControllerSettings, TubeSet};
+
+use crate::clock::{Clock, system_now_nanos};
+use crate::error::{RecordError, Result};
+use crate::pipeline::{PipelineSettings, Recorder, RecordingReport, Snapshot};
+use crate::sim::{SimProgress, bench_sources};
+use crate::source::StopSignal;
+
+/// What `ctr-record sim` was asked to do, before any checking.
+#[derive(Debug, Clone)]
+pub struct SimArgs {
+    /// Scenario TOML file.
+    pub scenario: PathBuf,
+    /// Output MCAP file.
+    pub out: PathBuf,
+    /// The controller in the loop.
+    pub controller: ControllerKind,
+    /// Controller settings TOML (defaults: the paper's for the tube set).
+    pub settings: Option<PathBuf>,
+    /// Tube set name or file, overriding the scenario's.
+    pub tube_set: Option<String>,
+    /// Cut the session after this many seconds.
+    pub duration_s: Option<f64>,
+    /// Pace the bench to the wall clock.
+    pub realtime: bool,
+    /// MCAP writing.
+    pub write: WriteSettings,
+    /// Replace an existing output file.
+    pub force: bool,
+}
+
+impl Default for SimArgs {
+    fn default() -> Self {
+        Self {
+            scenario: PathBuf::new(),
+            out: PathBuf::new(),
+            controller: ControllerKind::QpShape,
+            settings: None,
+            tube_set: None,
+            duration_s: None,
+            realtime: false,
+            write: WriteSettings::default(),
+            force: false,
+        }
+    }
+}
+
+/// A checked simulated session, ready to run.
+#[derive(Debug)]
+pub struct SimSession {
+    args: SimArgs,
+    scenario: Scenario,
+    scenario_text: String,
+    tube_set: TubeSet,
+    settings: ControllerSettings,
+    duration_nanos: Option<u64>,
+    bench: Bench,
+}
+
+fn read_text(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|source| RecordError::Io {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+impl SimSession {
+    /// Load and check everything the session needs; no file is written yet.
+    pub fn new(args: SimArgs) -> Result<Self> {
+        let scenario_text = read_text(&args.scenario)?;
+        let origin = args.scenario.display().to_string();
+        let scenario = Scenario::from_toml_str(&scenario_text, &origin)?;
+        let tube_spec = args
+            .tube_set
+            .clone()
+            .unwrap_or_else(|| scenario.tube_set.clone());
+        let tube_set = TubeSet::load(&tube_spec)?;
+        let settings = match &args.settings {
+            Some(path) => {
+                let text = read_text(path)?;
+                toml::from_str::<ControllerSettings>(&text).map_err(|e| {
+                    RecordError::BadSetting {
+                        field: format!("--settings {}", path.display()),
+                        reason: e.to_string(),
+                    }
+                })?
+            }
+            None => ControllerSettings::paper(&tube_set.name, tube_set.len()),
+        };
+        settings.validate(tube_set.len())?;
+        let duration_nanos = match args.duration_s {
+            None => None,
+            Some(s) if s.is_finite() && s > 0.0 => Some((s * 1e9) as u64),
+            Some(s) => {
+                return Err(RecordError::BadSetting {
+                    field: "--duration".into(),
+                    reason: format!("{s} is not a positive number of seconds"),
+                });
+            }
+        };
+        if args.out.as_os_str().is_empty() {
+            return Err(RecordError::BadSetting {
+                field: "--out".into(),
+                reason: "is empty".into(),
+            });
+        }
+        if args.out.exists() && !args.force {
+            return Err(RecordError::BadSetting {
+                field: "--out".into(),
+                reason: format!("{} exists; pass --force to replace it", args.out.display()),
+            });
+        }
+        args.write.validate()?;
+        // The bench is simulated hardware: building it checks the scenario against the robot
+        // (q_init in the limits, cameras) but starts nothing.
+        let bench = Bench::new(&scenario, &tube_set, args.controller, settings.clone())?;
+        Ok(Self {
+            args,
+            scenario,
+            scenario_text,
+            tube_set,
+            settings,
+            duration_nanos,
+            bench,
+        })
+    }
+
+    /// The session's length in seconds (after any `--duration` cut).
+    pub fn duration_s(&self) -> f64 {
+        let full = self.bench.duration_nanos();
+        self.duration_nanos.map_or(full, |d| full.min(d)) as f64 * 1e-9
+    }
+
+    fn metadata(&self, start_nanos: u64, clock: &Clock) -> Result<SessionMetadata> {
+        let settings = toml::to_string(&self.settings).map_err(|e| RecordError::BadSetting {
+            field: "controller settings".into(),
+            reason: e.to_string(),
+        })?;
+        Ok(SessionMetadata {
+            session_id: format!("{}-{}", self.scenario.name, start_nanos / 1_000_000),
+            operator: "simulated operator (ctr-bench)".into(),
+            phantom: "simulated phantom (ctr-bench)".into(),
+            target: {
+                let [x, y, z] = self.scenario.target_mm;
+                format!("[{x}, {y}, {z}] mm (robot frame)")
+            },
+            controller: self.args.controller.key().into(),
+            controller_settings: settings,
+            tube_set: self.tube_set.to_toml(),
+            software_version: format!("ctr-record {}", env!("CARGO_PKG_VERSION")),
+            start_time_nanos: start_nanos,
+            clock: clock.name().into(),
+            scenario: self.scenario_text.clone(),
+            stylus_scale_xy: self.scenario.stylus.scale_xy,
+            stylus_scale_z: self.scenario.stylus.scale_z,
+        })
+    }
+
+    /// Record the session into `args.out`. `progress` gets the pipeline's counters and the
+    /// session time reached (s) about twice a second.
+    pub fn run(
+        self,
+        stop: &StopSignal,
+        mut progress: impl FnMut(&Snapshot, f64),
+    ) -> Result<RecordingReport> {
+        let clock = if self.args.realtime {
+            Clock::wall()
+        } else {
+            Clock::simulated()
+        };
+        let settings = PipelineSettings {
+            write: self.args.write.clone(),
+            ..PipelineSettings::default()
+        };
+        // The file first: an unwritable path fails before the bench starts.
+        let mut recorder = Recorder::create(&self.args.out, settings, clock.clone())?;
+        let start_nanos = system_now_nanos();
+        let metadata = self.metadata(start_nanos, &clock)?;
+        recorder.write_metadata(ctr_formats::SESSION_METADATA, &metadata.to_entries())?;
+        let mut calibration = BTreeMap::new();
+        for cam in self.bench.cameras() {
+            let c = cam.model.calibration(start_nanos);
+            let p: Vec<String> = c.projection.iter().map(|v| format!("{v:.12e}")).collect();
+            calibration.insert(format!("{}.projection", c.camera), p.join(","));
+            calibration.insert(format!("{}.width", c.camera), c.width.to_string());
+            calibration.insert(format!("{}.height", c.camera), c.height.to_string());
+            calibration.insert(format!("{}.source", c.camera), c.source.clone());
+        }
+        recorder.write_metadata("calibration", &calibration)?;
+        let sim_progress = Arc::new(SimProgress::default());
+        let (bench_source, cameras) = bench_sources(
+            self.bench,
+            start_nanos,
+            self.args.realtime,
+            self.duration_nanos,
+            Arc::clone(&sim_progress),
+        );
+        recorder.add_source(Box::new(bench_source))?;
+        for cam in cameras {
+            recorder.add_source(Box::new(cam))?;
+        }
+        recorder.run(stop, |snap| {
+            let t = sim_progress.session_nanos.load(Ordering::Relaxed) as f64 * 1e-9;
+            progress(snap, t)
+        })
+    }
+}

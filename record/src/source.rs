@@ -1,0 +1,182 @@
+//! The `Source` trait that every device (real or simulated) implements, and the `Publisher`
+//! through which a source hands its messages to the pipeline: it stamps the log time, encodes
+//! CDR on the source's own thread, and queues the bytes for the writer.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use ctr_formats::msgs::RosMessage;
+
+use crate::clock::Clock;
+use crate::error::{RecordError, Result};
+use crate::queue::{ChannelCounters, Encoded, Overflow, Queue, bump};
+
+/// One channel a source publishes on.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChannelSpec {
+    /// Topic name, e.g. `/phantom/state`.
+    pub topic: String,
+    /// Full ROS 2 type name, e.g. `omni_msgs/msg/OmniState`.
+    pub type_name: &'static str,
+}
+
+impl ChannelSpec {
+    /// The channel `topic` of message type `M`.
+    pub fn of<M: RosMessage>(topic: &str) -> Self {
+        Self {
+            topic: topic.to_owned(),
+            type_name: M::TYPE_NAME,
+        }
+    }
+}
+
+/// Asks sources to stop (SIGINT, SIGTERM, the end of a `--duration`, or a failing writer).
+#[derive(Debug, Clone, Default)]
+pub struct StopSignal(Arc<AtomicBool>);
+
+impl StopSignal {
+    /// A signal that is not raised.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Raise it.
+    pub fn stop(&self) {
+        self.0.store(true, Ordering::SeqCst);
+    }
+
+    /// Whether it is raised.
+    pub fn is_stopped(&self) -> bool {
+        self.0.load(Ordering::SeqCst)
+    }
+
+    /// The flag itself (for signal handlers).
+    pub fn flag(&self) -> Arc<AtomicBool> {
+        Arc::clone(&self.0)
+    }
+}
+
+/// A device that produces messages on its own thread.
+pub trait Source: Send {
+    /// A short name for messages and counters, e.g. `bench` or `cam_yz`.
+    fn name(&self) -> &str;
+
+    /// The channels it publishes on; `Publisher::publish` takes an index into this list.
+    fn channels(&self) -> Vec<ChannelSpec>;
+
+    /// How a full queue treats this source: real devices drop (and the drop is counted),
+    /// simulated ones may block.
+    fn overflow(&self) -> Overflow {
+        Overflow::DropNewest
+    }
+
+    /// Queue capacity in bytes (default 64 MiB).
+    fn queue_bytes(&self) -> usize {
+        64 << 20
+    }
+
+    /// Produce messages until the device has no more or `stop` is raised.
+    fn run(&mut self, out: &mut Publisher, stop: &StopSignal) -> Result<()>;
+}
+
+/// A source's handle on the pipeline.
+#[derive(Debug)]
+pub struct Publisher {
+    source_name: String,
+    /// Global channel index and topic for each of the source's local channels.
+    channels: Vec<(usize, String)>,
+    counters: Vec<Arc<ChannelCounters>>,
+    queue: Arc<Queue>,
+    clock: Clock,
+    /// Size of the last encoded message, to size the next buffer.
+    last_len: usize,
+}
+
+impl Publisher {
+    pub(crate) fn new(
+        source_name: String,
+        channels: Vec<(usize, String)>,
+        counters: Vec<Arc<ChannelCounters>>,
+        queue: Arc<Queue>,
+        clock: Clock,
+    ) -> Self {
+        Self {
+            source_name,
+            channels,
+            counters,
+            queue,
+            clock,
+            last_len: 0,
+        }
+    }
+
+    /// Publish `msg` on local channel `index`, produced by the device at `publish_time_nanos`.
+    /// Returns false if the queue was full and the message was dropped (and counted).
+    pub fn publish<M: RosMessage>(
+        &mut self,
+        index: usize,
+        publish_time_nanos: u64,
+        msg: &M,
+    ) -> Result<bool> {
+        let Some((channel, topic)) = self.channels.get(index) else {
+            return Err(RecordError::UndeclaredChannel {
+                source_name: self.source_name.clone(),
+                index,
+            });
+        };
+        let mut data = Vec::with_capacity(self.last_len + 64);
+        ctr_formats::encode_into(msg, &mut data).map_err(|e| RecordError::Encode {
+            topic: topic.clone(),
+            reason: e.to_string(),
+        })?;
+        self.last_len = data.len();
+        Ok(self.push(index, *channel, publish_time_nanos, data))
+    }
+
+    /// Publish already-encoded CDR bytes on local channel `index`.
+    pub fn publish_encoded(
+        &mut self,
+        index: usize,
+        publish_time_nanos: u64,
+        data: Vec<u8>,
+    ) -> Result<bool> {
+        let Some((channel, _)) = self.channels.get(index) else {
+            return Err(RecordError::UndeclaredChannel {
+                source_name: self.source_name.clone(),
+                index,
+            });
+        };
+        Ok(self.push(index, *channel, publish_time_nanos, data))
+    }
+
+    /// Count a message the device lost before it reached the recorder (e.g. a frame the
+    /// camera could not deliver in time).
+    pub fn count_drop(&self, index: usize) {
+        if let Some(c) = self.counters.get(index) {
+            bump(&c.dropped, 1);
+        }
+    }
+
+    fn push(
+        &mut self,
+        index: usize,
+        channel: usize,
+        publish_time_nanos: u64,
+        data: Vec<u8>,
+    ) -> bool {
+        let log_time_nanos = self.clock.log_time(publish_time_nanos);
+        let ok = self.queue.push(Encoded {
+            channel,
+            publish_time_nanos,
+            log_time_nanos,
+            data,
+        });
+        let c = &self.counters[index];
+        if ok {
+            bump(&c.queued, 1);
+        } else {
+            bump(&c.dropped, 1);
+        }
+        ok
+    }
+}
