@@ -4,6 +4,8 @@
 //! before it runs any test (each stage crate has an integration test of its own binary), so the
 //! binaries are found next to the test executable's `deps/` folder.
 
+pub mod python;
+
 use std::path::PathBuf;
 use std::process::{Command, Output, Stdio};
 
