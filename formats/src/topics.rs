@@ -151,8 +151,8 @@ pub const TOPICS: &[TopicSpec] = &[
         EM_TIP_SAMPLE,
         "ctr_msgs/msg/EmSample",
         Rate::Hz(40.0),
-        Some(FRAME_EM),
-        "Raw EM-tracker sample in the tracker frame with RMS error (m) and status"
+        Some(FRAME_ROBOT),
+        "EM-tracker sample registered into the robot frame, with RMS error (m) and status"
     ),
     spec!(
         "/cam_yz/image/compressed",

@@ -44,10 +44,9 @@ impl StatusDisplay {
         let total_bytes: u64 = snapshot.channels.iter().map(|c| c.bytes).sum();
         let dropped: u64 = snapshot.channels.iter().map(|c| c.dropped).sum();
         let mut lines = vec![format!(
-            "{header} {:7.1} s  {}  {} chunks  {} dropped  queued {}",
+            "{header} {:7.1} s  {}  {} dropped  queued {}",
             snapshot.elapsed.as_secs_f64(),
             human_bytes(total_bytes),
-            snapshot.chunks,
             dropped,
             human_bytes(snapshot.queued_bytes as u64),
         )];

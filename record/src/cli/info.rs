@@ -58,6 +58,23 @@ fn abbreviate(v: &str, full: bool) -> String {
     )
 }
 
+/// `writeln!` into a `String` (cannot fail).
+macro_rules! outln {
+    ($s:expr, $($arg:tt)*) => {{
+        use std::fmt::Write as _;
+        let _ = writeln!($s, $($arg)*);
+    }};
+}
+
+/// Write to stdout; a closed pipe (`| head`) is not an error.
+fn emit(text: &str) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
+}
+
 /// Run `ctr-record info`.
 pub fn run(a: InfoCli) -> anyhow::Result<ExitCode> {
     let reader =
@@ -103,18 +120,23 @@ pub fn run(a: InfoCli) -> anyhow::Result<ExitCode> {
             "topics": topics, "metadata": metadata, "attachments": attachments,
             "truncated": truncation,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        emit(&format!("{}\n", serde_json::to_string_pretty(&out)?))?;
         return Ok(ExitCode::SUCCESS);
     }
+    let mut text = String::new();
     let size = std::fs::metadata(&a.file).map(|m| m.len()).unwrap_or(0);
-    println!(
+    outln!(
+        text,
         "file:     {} ({:.1} MB)",
         a.file.display(),
         size as f64 / 1e6
     );
-    println!(
+    outln!(
+        text,
         "profile:  {}   library: {}   chunks: {}",
-        info.profile, info.library, info.chunk_count
+        info.profile,
+        info.library,
+        info.chunk_count
     );
     let first = info
         .channels
@@ -124,16 +146,20 @@ pub fn run(a: InfoCli) -> anyhow::Result<ExitCode> {
         .min();
     let last = info.channels.iter().map(|c| c.last_log_time_nanos).max();
     if let (Some(f), Some(l)) = (first, last) {
-        println!(
+        outln!(
+            text,
             "start:    {}   duration: {:.3} s",
             utc(f),
             l.saturating_sub(f) as f64 * 1e-9
         );
     }
     if let Some(t) = reader.truncation() {
-        println!(
+        outln!(
+            text,
             "TRUNCATED: {} of {} bytes readable ({}); `ctr-record recover` rewrites it",
-            t.bytes_readable, t.bytes_total, t.reason
+            t.bytes_readable,
+            t.bytes_total,
+            t.reason
         );
     }
     let tw = info
@@ -150,12 +176,17 @@ pub fn run(a: InfoCli) -> anyhow::Result<ExitCode> {
         .max()
         .unwrap_or(4)
         .max(4);
-    println!(
+    outln!(
+        text,
         "\n{:tw$}  {:yw$}  {:>9}  {:>9}",
-        "topic", "type", "messages", "rate Hz"
+        "topic",
+        "type",
+        "messages",
+        "rate Hz"
     );
     for c in &info.channels {
-        println!(
+        outln!(
+            text,
             "{:tw$}  {:yw$}  {:>9}  {:>9.2}",
             c.topic,
             c.type_name,
@@ -168,17 +199,18 @@ pub fn run(a: InfoCli) -> anyhow::Result<ExitCode> {
         );
     }
     for (name, entries) in &info.metadata {
-        println!("\nmetadata `{name}`:");
+        outln!(text, "\nmetadata `{name}`:");
         for (k, v) in entries {
-            println!("  {k} = {}", abbreviate(v, a.full));
+            outln!(text, "  {k} = {}", abbreviate(v, a.full));
         }
     }
     if !info.attachments.is_empty() {
-        println!("\nattachments:");
+        outln!(text, "\nattachments:");
         for x in &info.attachments {
-            println!("  {} ({}, {} bytes)", x.name, x.media_type, x.len);
+            outln!(text, "  {} ({}, {} bytes)", x.name, x.media_type, x.len);
         }
     }
+    emit(&text)?;
     Ok(ExitCode::SUCCESS)
 }
 
