@@ -156,3 +156,33 @@ impl FormatsError {
         }
     }
 }
+
+/// An error and its causes as one line, `outer: cause: cause`, skipping a cause whose text the
+/// line already holds (several errors here print their cause in their own message too).
+pub fn error_chain(err: &(dyn std::error::Error + 'static)) -> String {
+    let mut line = err.to_string();
+    let mut cause = err.source();
+    while let Some(c) = cause {
+        let text = c.to_string();
+        if !line.contains(&text) {
+            line.push_str(": ");
+            line.push_str(&text);
+        }
+        cause = c.source();
+    }
+    line
+}
+
+#[cfg(test)]
+mod chain_tests {
+    use super::*;
+
+    #[test]
+    fn a_cause_already_in_the_message_is_not_repeated() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        let err = FormatsError::io("/x/y.mcap", io);
+        let line = error_chain(&err);
+        assert_eq!(line.matches("no such file").count(), 1, "{line}");
+        assert!(line.contains("/x/y.mcap"), "{line}");
+    }
+}

@@ -47,7 +47,7 @@ pub mod topics;
 pub mod write;
 
 pub use cdr::{decode, encode, encode_into};
-pub use error::{FormatsError, Result};
+pub use error::{FormatsError, Result, error_chain};
 pub use metadata::{
     CLOCK_SIMULATED, CLOCK_WALL, RECORDING_STATS, RecordingStats, SESSION_METADATA,
     SessionMetadata, TopicCounts,

@@ -38,6 +38,33 @@ pub enum ReplayError {
         /// What went wrong.
         reason: String,
     },
+    /// Reading a session file, or writing a replay's MCAP, failed.
+    #[error(transparent)]
+    Formats(#[from] ctr_formats::FormatsError),
+    /// The simulated bench's cameras refused (a recorded projection that is not a camera, a
+    /// JPEG that does not encode).
+    #[error(transparent)]
+    Bench(#[from] ctr_bench::BenchError),
+    /// A session that cannot be replayed as it is (no usable tip commands, a field that does
+    /// not parse, no joint values to start from, ...).
+    #[error("{}: {reason}", file.display())]
+    BadSession {
+        /// The session file.
+        file: std::path::PathBuf,
+        /// What is wrong, naming the topic, record or field.
+        reason: String,
+    },
+    /// The session names no tube set (no `session` metadata, or an empty `tube_set` entry),
+    /// and none was given.
+    #[error(
+        "{}: the session has no tube set (no `tube_set` entry in its `session` metadata); \
+         give one with --tube-set 1|2|FILE",
+        file.display()
+    )]
+    NoTubeSet {
+        /// The session file.
+        file: std::path::PathBuf,
+    },
 }
 
 /// Result alias for `ctr-replay`.

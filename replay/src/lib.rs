@@ -1,5 +1,8 @@
 //! `ctr-replay`: replays logged CTR sessions through the controllers and runs the simulation
-//! study. Built so far: `fk`, the forward kinematics of joint values read as CSV.
+//! study. Built: [`fk`], the forward kinematics of joint values read as CSV; [`paths`] and
+//! [`study`], the simulation study of Section IV; [`bag`], the replay of a logged session's
+//! tip commands through each controller (Section V-B), with the desired shape smoothed by a
+//! Gaussian kernel estimator, one replay MCAP per controller and a per-phase summary.
 //!
 //! ```
 //! use ctr_replay::fk::{FkConfig, run_fk};
@@ -14,6 +17,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod bag;
 pub mod error;
 pub mod fk;
 pub mod joints_csv;

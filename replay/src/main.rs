@@ -11,7 +11,10 @@ fn main() -> ExitCode {
     match cli::run(args) {
         Ok(code) => code,
         Err(err) => {
-            eprintln!("ctr-replay: error: {err:#}");
+            eprintln!(
+                "ctr-replay: error: {}",
+                ctr_formats::error_chain(err.as_ref())
+            );
             ExitCode::from(2)
         }
     }

@@ -1,6 +1,7 @@
 //! Command-line arguments of `ctr-replay` and their translation into the library's checked
 //! configurations.
 
+mod bag;
 mod fk;
 mod paths;
 
@@ -33,6 +34,13 @@ enum Command {
     /// chosen controller on the same paths, Table II (`summary.md`, `summary.json`), per-waypoint
     /// and per-path tables (Parquet and CSV) and Figures 4-6 (PNG and SVG) in --out.
     Paths(paths::PathsArgs),
+    /// Replay a logged session (Section V-B): its tip commands sent one by one to each chosen
+    /// controller from the session's initial joint values, with the desired shape smoothed by
+    /// a Gaussian kernel estimator. Writes per controller <stem>.<controller>.mcap (tip
+    /// commands, desired shape, joint commands, backbone, controller steps, the session's
+    /// events and calibration, with --render camera frames), steps.parquet, steps.csv and
+    /// summary.json (per controller and phase) into --out.
+    Bag(bag::BagArgs),
 }
 
 /// Run the parsed command line.
@@ -40,6 +48,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Fk(args) => fk::run(&args),
         Command::Paths(args) => paths::run(&args),
+        Command::Bag(args) => bag::run(&args),
     }
 }
 

@@ -28,7 +28,7 @@ pub fn display_name(controller: &str) -> &str {
 }
 
 /// Arithmetic mean; NaN for no values.
-fn mean(values: &[f64]) -> f64 {
+pub(crate) fn mean(values: &[f64]) -> f64 {
     if values.is_empty() {
         f64::NAN
     } else {
@@ -214,7 +214,7 @@ fn paths_frame(paths: &[PathRecord]) -> polars::prelude::PolarsResult<DataFrame>
 }
 
 /// An [`ReplayError::Output`] naming `path`.
-fn output_error(path: &Path, reason: impl std::fmt::Display) -> ReplayError {
+pub(crate) fn output_error(path: &Path, reason: impl std::fmt::Display) -> ReplayError {
     ReplayError::Output {
         path: path.to_path_buf(),
         reason: reason.to_string(),
@@ -222,7 +222,7 @@ fn output_error(path: &Path, reason: impl std::fmt::Display) -> ReplayError {
 }
 
 /// Writes `frame` as `<dir>/<stem>.parquet` and `<dir>/<stem>.csv`.
-fn write_frame(dir: &Path, stem: &str, frame: &mut DataFrame) -> Result<()> {
+pub(crate) fn write_frame(dir: &Path, stem: &str, frame: &mut DataFrame) -> Result<()> {
     let parquet = dir.join(format!("{stem}.parquet"));
     let file = File::create(&parquet).map_err(|e| output_error(&parquet, e))?;
     ParquetWriter::new(file)
@@ -256,7 +256,7 @@ pub fn write_tables(dir: &Path, steps: &[WaypointRecord], paths: &[PathRecord]) 
 }
 
 /// Writes a text file, naming it in the error.
-fn write_text(path: &Path, text: &str) -> Result<()> {
+pub(crate) fn write_text(path: &Path, text: &str) -> Result<()> {
     std::fs::write(path, text).map_err(|e| output_error(path, e))
 }
 
