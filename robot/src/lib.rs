@@ -22,6 +22,7 @@ pub mod kinematics;
 pub mod lie;
 pub mod limits;
 pub mod scalar;
+pub mod toml_errors;
 pub mod tube_set;
 
 pub use control::{ControllerKind, ControllerSettings, ShapeControl, StepReport};

@@ -12,13 +12,12 @@
 //! stiffnesses.
 
 use std::f64::consts::PI;
-use std::ops::Range;
 
 use serde::Deserialize;
-use toml::Spanned;
-use toml::de::{DeTable, DeValue};
+use toml::de::DeTable;
 
 use crate::error::{Result, RobotError};
+use crate::toml_errors::{locate_error, toml_reason};
 
 /// The largest number of tubes the model supports (tube sets have 1..=`MAX_TUBES` tubes).
 pub const MAX_TUBES: usize = 6;
@@ -393,86 +392,6 @@ fn validate_tube(tube: &Tube, index: usize, origin: &str) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// toml's error text (with line, column and the offending line), trimmed.
-fn toml_reason(err: &toml::de::Error) -> String {
-    err.to_string().trim_end().to_owned()
-}
-
-/// The key path (e.g. `tube[2].kappa_per_mm`, 1-based index) of a deserialization error,
-/// found from the error's span in the parsed document.
-fn locate_error(document: &DeTable<'_>, err: &toml::de::Error) -> Option<String> {
-    let span = err.span()?;
-    let missing = err
-        .message()
-        .strip_prefix("missing field `")
-        .and_then(|rest| rest.split('`').next());
-    match missing {
-        // A missing key: the span is that of the table that lacks it (the root if no
-        // sub-table has exactly that span).
-        Some(key) => match find_in_table(document, &span, "", true) {
-            Some(table) => Some(format!("{table}.{key}")),
-            None => Some(key.to_owned()),
-        },
-        None => find_in_table(document, &span, "", false),
-    }
-}
-
-fn find_in_table(
-    table: &DeTable<'_>,
-    span: &Range<usize>,
-    prefix: &str,
-    exact: bool,
-) -> Option<String> {
-    for (key, value) in table.iter() {
-        let path = if prefix.is_empty() {
-            key.get_ref().to_string()
-        } else {
-            format!("{prefix}.{}", key.get_ref())
-        };
-        if !exact && contains(&key.span(), span) {
-            return Some(path);
-        }
-        if let Some(found) = find_in_value(value, span, &path, exact) {
-            return Some(found);
-        }
-    }
-    None
-}
-
-fn find_in_value(
-    value: &Spanned<DeValue<'_>>,
-    span: &Range<usize>,
-    path: &str,
-    exact: bool,
-) -> Option<String> {
-    let inner = match value.get_ref() {
-        DeValue::Table(table) => find_in_table(table, span, path, exact),
-        DeValue::Array(array) => array.iter().enumerate().find_map(|(index, item)| {
-            find_in_value(item, span, &format!("{path}[{}]", index + 1), exact)
-        }),
-        _ => None,
-    };
-    if inner.is_some() {
-        return inner;
-    }
-    let own = value.span();
-    let hit = if exact {
-        own == *span
-    } else {
-        contains(&own, span)
-    };
-    hit.then(|| path.to_owned())
-}
-
-/// Whether `outer` contains `inner` (an empty `inner` is contained if it starts inside).
-fn contains(outer: &Range<usize>, inner: &Range<usize>) -> bool {
-    if inner.is_empty() {
-        outer.start <= inner.start && inner.start < outer.end
-    } else {
-        outer.start <= inner.start && inner.end <= outer.end
-    }
 }
 
 /// A TOML float literal that reads back to exactly `value`.

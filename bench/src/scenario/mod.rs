@@ -9,7 +9,7 @@
 //! noise.
 
 mod camera;
-mod locate;
+
 mod validate;
 
 use std::path::Path;
@@ -20,7 +20,7 @@ use toml::de::DeTable;
 
 use crate::error::{BenchError, Result};
 pub use camera::{CameraConfig, CameraView};
-use locate::{locate_error, toml_reason};
+use ctr_robot::toml_errors::{locate_error, toml_reason};
 
 /// The default initial joint values `[l1, l2, l3, a1, a2, a3]` (mm, rad): the paper's Section V.
 pub const DEFAULT_Q_INIT: [f64; 6] = [45.0, 35.0, 25.0, 0.0, 0.0, 0.0];

@@ -1,6 +1,6 @@
-//! Finding the key path of a TOML deserialization error (e.g. `cameras[2].fps`, 1-based array
-//! index as in tube-set errors) from the error's span in the parsed document. The same method
-//! as `ctr_robot::tube_set` uses for tube-set files.
+//! Naming the key of a TOML deserialization error: the key path (e.g. `tube[2].kappa_per_mm`,
+//! 1-based array index) found from the error's span in the parsed document, and toml's own
+//! message trimmed. Shared by the tube-set files here and the bench's scenario files.
 
 use std::ops::Range;
 
@@ -8,13 +8,13 @@ use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
 /// toml's error text (with line, column and the offending line), trimmed.
-pub(crate) fn toml_reason(err: &toml::de::Error) -> String {
+pub fn toml_reason(err: &toml::de::Error) -> String {
     err.to_string().trim_end().to_owned()
 }
 
-/// The key path (e.g. `cameras[2].fps`, 1-based index) of a deserialization error,
+/// The key path (e.g. `tube[2].kappa_per_mm`, 1-based index) of a deserialization error,
 /// found from the error's span in the parsed document.
-pub(crate) fn locate_error(document: &DeTable<'_>, err: &toml::de::Error) -> Option<String> {
+pub fn locate_error(document: &DeTable<'_>, err: &toml::de::Error) -> Option<String> {
     let span = err.span()?;
     let missing = err
         .message()
