@@ -1,7 +1,6 @@
 //! `ctr-replay bag`: arguments, their translation into [`BagConfig`], the progress bar and the
 //! printed summary.
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -14,7 +13,6 @@ use ctr_replay::bag::{
 };
 use ctr_robot::ControllerKind;
 use ctr_robot::control::ControllerSettings;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::load_tube_set;
 
@@ -228,17 +226,9 @@ fn fmt_mm(v: f64) -> String {
 /// Run `ctr-replay bag`.
 pub fn run(args: &BagArgs) -> anyhow::Result<ExitCode> {
     let config = BagConfig::try_from(args)?;
-    let bar = if std::io::stderr().is_terminal() {
-        ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr())
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "replay [{bar:40}] {pos}/{len} steps+frames, {elapsed} elapsed, eta {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
+    let bar = super::progress_bar(
+        None,
+        "replay [{bar:40}] {pos}/{len} steps+frames, {elapsed} elapsed, eta {eta}",
     );
     let report = run_bag(&config, &|event| match event {
         ProgressEvent::Loaded { total, warnings } => {

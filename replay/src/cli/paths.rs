@@ -1,6 +1,5 @@
 //! `ctr-replay paths`: arguments and their translation into [`StudyConfig`].
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -11,7 +10,6 @@ use ctr_replay::study::command::run_and_write;
 use ctr_replay::study::run::{StudyConfig, Variant};
 use ctr_robot::ControllerKind;
 use ctr_robot::control::{ControllerSettings, ShapePoints};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::load_tube_set;
 
@@ -175,17 +173,9 @@ impl TryFrom<&PathsArgs> for StudyConfig {
 /// Run `ctr-replay paths`.
 pub fn run(args: &PathsArgs) -> anyhow::Result<ExitCode> {
     let config = StudyConfig::try_from(args)?;
-    let bar = if std::io::stderr().is_terminal() {
-        ProgressBar::with_draw_target(Some(u64::from(config.count)), ProgressDrawTarget::stderr())
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{prefix} [{bar:40}] {pos}/{len} paths, {elapsed} elapsed, eta {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
+    let bar = super::progress_bar(
+        Some(u64::from(config.count)),
+        "{prefix} [{bar:40}] {pos}/{len} paths, {elapsed} elapsed, eta {eta}",
     );
     bar.set_prefix(format!("tube set {}", args.tube_set));
     let command_line = std::env::args().collect::<Vec<_>>().join(" ");
