@@ -1,19 +1,21 @@
-//! `ctr-analyze`: the thin command-line layer over the `ctr_analyze` library. It has no subcommands
-//! yet; it says so rather than pretending.
+//! `ctr-analyze`: the thin command-line layer over the `ctr_analyze` library.
+
+mod cli;
 
 use std::process::ExitCode;
 
 use clap::Parser;
 
-/// Segments camera images and computes pixel shape errors for CTR sessions.
-///
-/// No subcommands are built yet; see the README for what the toolchain does today.
-#[derive(Debug, Parser)]
-#[command(name = "ctr-analyze", version, about)]
-struct Cli {}
-
 fn main() -> ExitCode {
-    let _ = Cli::parse();
-    eprintln!("ctr-analyze: no subcommands are built yet (see README.md); try --help");
-    ExitCode::from(2)
+    let args = cli::Cli::parse();
+    match cli::run(args) {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!(
+                "ctr-analyze: error: {}",
+                ctr_formats::error_chain(err.as_ref())
+            );
+            ExitCode::from(2)
+        }
+    }
 }

@@ -1,0 +1,307 @@
+//! The background model of a camera: an RGB image of the scene without the robot, either a
+//! given image or the per-pixel median of frames taken before the robot moved. Also the
+//! difference measure the segmentation thresholds: half the sum of the absolute channel
+//! differences, saturated at 255.
+
+use rayon::prelude::*;
+
+use crate::error::{AnalyzeError, Result};
+use crate::image_io::{ImageRef, RgbImage};
+
+/// Most frames a median is taken over (evenly spread among those given).
+pub const MAX_MEDIAN_FRAMES: usize = 31;
+
+/// A camera's background (8-bit RGB, row-major).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Background {
+    image: RgbImage,
+    frames: usize,
+}
+
+impl Background {
+    /// A given background image.
+    pub fn from_image(image: RgbImage) -> Self {
+        Self { image, frames: 1 }
+    }
+
+    /// The per-pixel, per-channel median of `frames` (at most [`MAX_MEDIAN_FRAMES`], evenly
+    /// spread, are used; for an even count the lower middle value).
+    ///
+    /// # Errors
+    ///
+    /// [`AnalyzeError::BadSettings`] (`frames`) for no frames,
+    /// [`AnalyzeError::SizeMismatch`] if the frames differ in size.
+    pub fn median(frames: &[ImageRef<'_>]) -> Result<Self> {
+        let first = frames
+            .first()
+            .ok_or_else(|| AnalyzeError::bad_settings("frames", "no background frames"))?;
+        for f in frames {
+            if (f.width, f.height) != (first.width, first.height) {
+                return Err(AnalyzeError::SizeMismatch {
+                    what: "background frame".into(),
+                    width: first.width,
+                    height: first.height,
+                    found_width: f.width,
+                    found_height: f.height,
+                });
+            }
+        }
+        let used: Vec<&[u8]> = if frames.len() <= MAX_MEDIAN_FRAMES {
+            frames.iter().map(|f| f.data).collect()
+        } else {
+            (0..MAX_MEDIAN_FRAMES)
+                .map(|k| frames[k * (frames.len() - 1) / (MAX_MEDIAN_FRAMES - 1)].data)
+                .collect()
+        };
+        let n = used.len();
+        let mut data = vec![0u8; first.data.len()];
+        const CHUNK: usize = 1 << 14;
+        data.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+            let start = c * CHUNK;
+            let mut values = [0u8; MAX_MEDIAN_FRAMES];
+            for (k, o) in out.iter_mut().enumerate() {
+                for (v, f) in values.iter_mut().zip(&used) {
+                    *v = f[start + k];
+                }
+                let (_, median, _) = values[..n].select_nth_unstable((n - 1) / 2);
+                *o = *median;
+            }
+        });
+        Ok(Self {
+            image: RgbImage {
+                width: first.width,
+                height: first.height,
+                data,
+            },
+            frames: n,
+        })
+    }
+
+    /// Width (px).
+    pub fn width(&self) -> u32 {
+        self.image.width
+    }
+
+    /// Height (px).
+    pub fn height(&self) -> u32 {
+        self.image.height
+    }
+
+    /// How many frames the median was taken over (1 for a given image).
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// The background image.
+    pub fn image(&self) -> &RgbImage {
+        &self.image
+    }
+
+    /// Checks that `image` has the background's size.
+    ///
+    /// # Errors
+    ///
+    /// [`AnalyzeError::SizeMismatch`] otherwise.
+    pub fn check_size(&self, image: &ImageRef<'_>) -> Result<()> {
+        if (image.width, image.height) != (self.image.width, self.image.height) {
+            return Err(AnalyzeError::SizeMismatch {
+                what: "image against the background".into(),
+                width: self.image.width,
+                height: self.image.height,
+                found_width: image.width,
+                found_height: image.height,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The difference of two RGB pixels: half the sum of the absolute channel differences,
+/// saturated at 255.
+#[inline]
+pub(crate) fn pixel_difference(a: &[u8], b: &[u8]) -> u8 {
+    let s = u16::from(a[0].abs_diff(b[0]))
+        + u16::from(a[1].abs_diff(b[1]))
+        + u16::from(a[2].abs_diff(b[2]));
+    (s / 2).min(255) as u8
+}
+
+/// The difference image sampler at full resolution (computed on demand, never stored whole).
+#[derive(Clone, Copy)]
+pub(crate) struct Difference<'a> {
+    pub image: &'a [u8],
+    pub background: &'a [u8],
+    pub width: usize,
+    pub height: usize,
+}
+
+impl Difference<'_> {
+    /// Bilinear interpolation at (x, y) in the pixel-centre convention; `None` outside the
+    /// image's pixel centres. (Reference for [`CachedDifference::sample`].)
+    #[cfg(test)]
+    pub fn sample(&self, x: f64, y: f64) -> Option<f64> {
+        if !(x >= 0.0 && y >= 0.0) {
+            return None;
+        }
+        let (x0, y0) = (x as usize, y as usize);
+        if x0 + 1 >= self.width || y0 + 1 >= self.height {
+            return None;
+        }
+        let (fx, fy) = ((x - x0 as f64) as f32, (y - y0 as f64) as f32);
+        let i = (y0 * self.width + x0) * 3;
+        let j = i + self.width * 3;
+        let (top_i, top_b) = (&self.image[i..i + 6], &self.background[i..i + 6]);
+        let (bot_i, bot_b) = (&self.image[j..j + 6], &self.background[j..j + 6]);
+        let a = f32::from(pixel_difference(&top_i[..3], &top_b[..3]));
+        let b = f32::from(pixel_difference(&top_i[3..], &top_b[3..]));
+        let c = f32::from(pixel_difference(&bot_i[..3], &bot_b[..3]));
+        let d = f32::from(pixel_difference(&bot_i[3..], &bot_b[3..]));
+        let top = a + (b - a) * fx;
+        let bottom = c + (d - c) * fx;
+        Some(f64::from(top + (bottom - top) * fy))
+    }
+}
+
+/// Side of the blocks [`CachedDifference`] computes at a time (px).
+const BLOCK: usize = 16;
+
+/// The difference image computed lazily, a 16x16 block at a time, into a byte buffer: probes
+/// across the tube revisit the same pixels many times, and one byte per pixel instead of six
+/// keeps them in cache.
+pub(crate) struct CachedDifference<'a> {
+    diff: Difference<'a>,
+    values: Vec<u8>,
+    done: Vec<bool>,
+    blocks_x: usize,
+}
+
+impl<'a> CachedDifference<'a> {
+    pub fn new(diff: Difference<'a>) -> Self {
+        let blocks_x = diff.width.div_ceil(BLOCK);
+        let blocks_y = diff.height.div_ceil(BLOCK);
+        Self {
+            diff,
+            // Zeroed allocations of this size are mapped lazily: untouched pages cost nothing.
+            values: vec![0; diff.width * diff.height],
+            done: vec![false; blocks_x * blocks_y],
+            blocks_x,
+        }
+    }
+
+    #[inline]
+    fn ensure(&mut self, bx: usize, by: usize) {
+        let k = by * self.blocks_x + bx;
+        if self.done[k] {
+            return;
+        }
+        self.done[k] = true;
+        let d = &self.diff;
+        let (x0, y0) = (bx * BLOCK, by * BLOCK);
+        let (x1, y1) = ((x0 + BLOCK).min(d.width), (y0 + BLOCK).min(d.height));
+        for y in y0..y1 {
+            let row = y * d.width;
+            let img = &d.image[(row + x0) * 3..(row + x1) * 3];
+            let bg = &d.background[(row + x0) * 3..(row + x1) * 3];
+            let out = &mut self.values[row + x0..row + x1];
+            for ((o, a), b) in out
+                .iter_mut()
+                .zip(img.chunks_exact(3))
+                .zip(bg.chunks_exact(3))
+            {
+                *o = pixel_difference(a, b);
+            }
+        }
+    }
+
+    /// Bilinear interpolation at (x, y) in the pixel-centre convention; `None` outside the
+    /// image's pixel centres.
+    #[inline]
+    pub fn sample(&mut self, x: f64, y: f64) -> Option<f64> {
+        if !(x >= 0.0 && y >= 0.0) {
+            return None;
+        }
+        let (x0, y0) = (x as usize, y as usize);
+        let w = self.diff.width;
+        if x0 + 1 >= w || y0 + 1 >= self.diff.height {
+            return None;
+        }
+        let (bx0, by0) = (x0 / BLOCK, y0 / BLOCK);
+        let (bx1, by1) = ((x0 + 1) / BLOCK, (y0 + 1) / BLOCK);
+        self.ensure(bx0, by0);
+        if bx1 != bx0 {
+            self.ensure(bx1, by0);
+        }
+        if by1 != by0 {
+            self.ensure(bx0, by1);
+            if bx1 != bx0 {
+                self.ensure(bx1, by1);
+            }
+        }
+        let (fx, fy) = ((x - x0 as f64) as f32, (y - y0 as f64) as f32);
+        let i = y0 * w + x0;
+        let top = &self.values[i..i + 2];
+        let bottom = &self.values[i + w..i + w + 2];
+        let (a, b) = (f32::from(top[0]), f32::from(top[1]));
+        let (c, d) = (f32::from(bottom[0]), f32::from(bottom[1]));
+        let t = a + (b - a) * fx;
+        let u = c + (d - c) * fx;
+        Some(f64::from(t + (u - t) * fy))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_median_ignores_a_frame_that_differs() {
+        let a = vec![10u8; 12];
+        let b = vec![12u8; 12];
+        let mut c = vec![11u8; 12];
+        c[4] = 250;
+        let frames = [
+            ImageRef::new(2, 2, &a).unwrap(),
+            ImageRef::new(2, 2, &c).unwrap(),
+            ImageRef::new(2, 2, &b).unwrap(),
+        ];
+        let bg = Background::median(&frames).unwrap();
+        assert_eq!(bg.image().data[4], 12);
+        assert_eq!(bg.image().data[0], 11);
+        assert_eq!(bg.frames(), 3);
+        let small = vec![0u8; 3];
+        let frames = [frames[0], ImageRef::new(1, 1, &small).unwrap()];
+        assert!(Background::median(&frames).is_err());
+        assert!(Background::median(&[]).is_err());
+    }
+
+    #[test]
+    fn the_cache_interpolates_like_the_direct_sampler() {
+        let (w, h) = (40usize, 23usize);
+        let img: Vec<u8> = (0..w * h * 3).map(|i| (i * 37 % 251) as u8).collect();
+        let bg: Vec<u8> = (0..w * h * 3).map(|i| (i * 11 % 241) as u8).collect();
+        let diff = Difference {
+            image: &img,
+            background: &bg,
+            width: w,
+            height: h,
+        };
+        let mut cache = CachedDifference::new(diff);
+        for k in 0..500 {
+            let (x, y) = ((k * 7 % 400) as f64 / 10.0, (k * 13 % 230) as f64 / 10.0);
+            let (a, b) = (diff.sample(x, y), cache.sample(x, y));
+            match (a, b) {
+                (Some(a), Some(b)) => assert!((a - b).abs() < 1e-3, "{x} {y}: {a} {b}"),
+                (None, None) => {}
+                _ => panic!("{x} {y}: {a:?} {b:?}"),
+            }
+        }
+        assert_eq!(cache.sample(-0.1, 3.0), None);
+        assert_eq!(cache.sample(39.0, 3.0), None);
+    }
+
+    #[test]
+    fn difference_is_half_the_channel_sum() {
+        assert_eq!(pixel_difference(&[0, 0, 0], &[10, 20, 30]), 30);
+        assert_eq!(pixel_difference(&[255, 255, 255], &[0, 0, 0]), 255);
+    }
+}

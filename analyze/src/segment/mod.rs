@@ -1,0 +1,352 @@
+//! Segmenting the robot's centerline in one camera frame ([`Segmenter::segment`]):
+//!
+//! 1. the difference from the background sampled on a coarse grid (`mask.rs`), Otsu's
+//!    threshold, a 3x3 closing, 8-connected components;
+//! 2. the component holding the base ([`BaseHint`]), holes filled, thinned (Zhang–Suen with
+//!    lookup tables and a work list, `thin.rs`);
+//! 3. the longest geodesic path of the skeleton (spurs dropped), ordered base first
+//!    (`path.rs`);
+//! 4. at full resolution, twice: probes across the smoothed path place the centre between the
+//!    tube's half-peak edges (`refine.rs`), outliers dropped, smoothed by arclength; the tube
+//!    followed past the skeleton's end and the tip found along the end tangent (`trace.rs`);
+//! 5. the curve cut at the base and resampled.
+//!
+//! A frame in which no robot is found gets a [`SegmentStatus`], never an error or a panic.
+
+mod background;
+mod mask;
+mod overlay;
+mod path;
+mod refine;
+mod settings;
+mod thin;
+mod trace;
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+pub use background::{Background, MAX_MEDIAN_FRAMES};
+pub use overlay::overlay;
+pub use settings::{SegmentSettings, Threshold};
+
+use crate::curve::{self, Point};
+use crate::error::Result;
+use crate::image_io::ImageRef;
+use background::Difference;
+
+/// Where the robot's base is in the image.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BaseHint {
+    /// Not known: the robot enters from the image's left edge, as on the bench. The largest
+    /// foreground component is the robot, and its end nearer the left edge comes first; the
+    /// centerline is not cut (it starts where the tube leaves the insertion guide).
+    LeftEdge,
+    /// The base (the insertion point, `s = 0`) at pixel `(x, y)`, and the image direction the
+    /// robot leaves it in, if known. The robot is the component nearest the base (within
+    /// [`SegmentSettings::base_tolerance_px`]); the centerline starts at the point of the
+    /// curve nearest the base.
+    Pixel {
+        /// x (px).
+        x: f64,
+        /// y (px).
+        y: f64,
+        /// The direction of the robot's base tangent in the image (need not be unit).
+        direction: Option<[f64; 2]>,
+    },
+}
+
+/// How the segmentation of a frame ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SegmentStatus {
+    /// A centerline was found.
+    Ok,
+    /// Nothing large enough differs from the background (at the base).
+    NoRobot,
+    /// Something was found, but its centerline is shorter than
+    /// [`SegmentSettings::min_length_px`] or could not be traced across.
+    TooShort,
+    /// The image's size is not the background's.
+    SizeMismatch,
+    /// The frame could not be decoded (session frames only).
+    DecodeFailed,
+}
+
+impl SegmentStatus {
+    /// The status as written in JSON (`ok`, `no_robot`, ...).
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Ok => "ok",
+            Self::NoRobot => "no_robot",
+            Self::TooShort => "too_short",
+            Self::SizeMismatch => "size_mismatch",
+            Self::DecodeFailed => "decode_failed",
+        }
+    }
+}
+
+/// The segmentation of one frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Segmentation {
+    /// How it ended.
+    pub status: SegmentStatus,
+    /// Why it failed, for a status other than `ok`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detail: Option<String>,
+    /// The centerline (px, x right, y down, pixel centres at integers), base first, spaced
+    /// [`SegmentSettings::spacing_px`] apart; empty unless `ok`.
+    pub centerline: Vec<[f64; 2]>,
+    /// Its length (px).
+    pub length_px: f64,
+    /// The first centerline point.
+    pub base: Option<[f64; 2]>,
+    /// The last centerline point (the tube's end).
+    pub tip: Option<[f64; 2]>,
+    /// Mean width of the tube across the centerline (px).
+    pub mean_width_px: Option<f64>,
+    /// The threshold used on the difference (0-255).
+    pub threshold: u8,
+    /// The coarse grid step (px).
+    pub coarse_step_px: usize,
+    /// Area of the robot's component (px, from the coarse grid).
+    pub component_px: usize,
+    /// Time taken (ms).
+    pub elapsed_ms: f64,
+}
+
+impl Segmentation {
+    /// A result without a centerline.
+    pub fn failed(status: SegmentStatus, detail: impl Into<String>) -> Self {
+        Self {
+            status,
+            detail: Some(detail.into()),
+            centerline: Vec::new(),
+            length_px: 0.0,
+            base: None,
+            tip: None,
+            mean_width_px: None,
+            threshold: 0,
+            coarse_step_px: 0,
+            component_px: 0,
+            elapsed_ms: 0.0,
+        }
+    }
+
+    /// Whether a centerline was found.
+    pub fn is_ok(&self) -> bool {
+        self.status == SegmentStatus::Ok
+    }
+}
+
+/// Segments frames of one camera against its background. Read-only once built, so one
+/// segmenter serves every thread.
+#[derive(Clone, Debug)]
+pub struct Segmenter {
+    background: Background,
+    settings: SegmentSettings,
+}
+
+impl Segmenter {
+    /// A segmenter with `background` and `settings`.
+    ///
+    /// # Errors
+    ///
+    /// [`crate::AnalyzeError::BadSettings`] for invalid settings.
+    pub fn new(background: Background, settings: SegmentSettings) -> Result<Self> {
+        settings.validate()?;
+        Ok(Self {
+            background,
+            settings,
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &SegmentSettings {
+        &self.settings
+    }
+
+    /// The background.
+    pub fn background(&self) -> &Background {
+        &self.background
+    }
+
+    /// Segments one frame.
+    pub fn segment(&self, image: ImageRef<'_>, base: &BaseHint) -> Segmentation {
+        let start = Instant::now();
+        let mut out = match self.background.check_size(&image) {
+            Ok(()) => self.run(image, base),
+            Err(e) => Segmentation::failed(SegmentStatus::SizeMismatch, e.to_string()),
+        };
+        out.elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
+        out
+    }
+
+    fn run(&self, image: ImageRef<'_>, base: &BaseHint) -> Segmentation {
+        let s = &self.settings;
+        let (w, h) = (image.width as usize, image.height as usize);
+        let diff = Difference {
+            image: image.data,
+            background: &self.background.image().data,
+            width: w,
+            height: h,
+        };
+        let step = s.coarse_step_for(image.width);
+        let (coarse, hist) = mask::coarse_difference(&diff, step);
+        let threshold = match s.threshold {
+            Threshold::Otsu => (f64::from(mask::otsu(&hist)) * s.otsu_scale)
+                .round()
+                .clamp(f64::from(s.otsu_min), f64::from(s.otsu_max))
+                as u8,
+            Threshold::Fixed(t) => t,
+        };
+        let fail = |status, detail: &str, component_px| Segmentation {
+            threshold,
+            coarse_step_px: step,
+            component_px,
+            ..Segmentation::failed(status, detail)
+        };
+        let mut bin = mask::binarize(&coarse, threshold);
+        mask::close3(&mut bin);
+        let (labels, comps) = mask::components(&bin);
+        let stepf = step as f64;
+        let half = (step / 2) as f64;
+        let min_area = (s.min_area_fraction * (w * h) as f64 / (stepf * stepf)).max(3.0);
+        let large = comps.iter().filter(|c| c.area as f64 >= min_area);
+        let chosen = match base {
+            BaseHint::LeftEdge => large.max_by_key(|c| c.area).copied(),
+            BaseHint::Pixel { x, y, .. } => {
+                let b = [(x - half) / stepf, (y - half) / stepf];
+                let mut nearest = vec![f64::INFINITY; comps.len() + 1];
+                for (i, &l) in labels.iter().enumerate() {
+                    if l != 0 {
+                        let (cx, cy) = ((i % bin.w) as f64, (i / bin.w) as f64);
+                        let d = (cx - b[0]).hypot(cy - b[1]);
+                        let n = &mut nearest[l as usize];
+                        *n = n.min(d);
+                    }
+                }
+                let tol = s.base_tolerance_for(image.width) / stepf;
+                large
+                    .filter(|c| nearest[c.label as usize] <= tol)
+                    .min_by(|a, b| nearest[a.label as usize].total_cmp(&nearest[b.label as usize]))
+                    .copied()
+            }
+        };
+        let Some(comp) = chosen else {
+            return fail(
+                SegmentStatus::NoRobot,
+                "nothing large enough differs from the background at the base",
+                0,
+            );
+        };
+        let component_px = comp.area * step * step;
+        let (mut grid, origin) = mask::extract(&labels, bin.w, &comp);
+        thin::thin(&mut grid);
+        let hint = match base {
+            BaseHint::LeftEdge => [-1e9, grid.h as f64 / 2.0],
+            BaseHint::Pixel { x, y, .. } => [
+                (x - half) / stepf - origin[0] as f64 + 1.0,
+                (y - half) / stepf - origin[1] as f64 + 1.0,
+            ],
+        };
+        let path = path::longest_path(&grid, hint);
+        let mut points: Vec<Point> = path
+            .iter()
+            .map(|&(gx, gy)| {
+                [
+                    (gx + origin[0]) as f64 * stepf - stepf + half,
+                    (gy + origin[1]) as f64 * stepf - stepf + half,
+                ]
+            })
+            .collect();
+        orient(&mut points, base, stepf);
+        if points.len() < 2 || curve::length(&points) < s.min_length_px {
+            return fail(
+                SegmentStatus::TooShort,
+                "the skeleton is too short",
+                component_px,
+            );
+        }
+        let width_estimate = component_px as f64 / curve::length(&points);
+        let tracing = trace::Tracing {
+            sigma_px: s.smoothing_px,
+            max_half_px: s.max_half_width_for(image.width),
+            threshold: f64::from(threshold),
+            step_px: stepf,
+            width_estimate_px: width_estimate,
+        };
+        let refined = trace::trace(&diff, &points, &tracing);
+        match refined {
+            Some((mut line, mean_width)) => {
+                if let BaseHint::Pixel { x, y, .. } = base {
+                    if let Some(c) = curve::closest_point(&line, [*x, *y]) {
+                        let mut cut = vec![c.point];
+                        cut.extend_from_slice(&line[c.segment + 1..]);
+                        line = cut;
+                    }
+                }
+                let line = curve::resample(&line, s.spacing_px);
+                let length_px = curve::length(&line);
+                if line.len() < 2 || length_px < s.min_length_px {
+                    return fail(
+                        SegmentStatus::TooShort,
+                        "the centerline beyond the base is too short",
+                        component_px,
+                    );
+                }
+                Segmentation {
+                    status: SegmentStatus::Ok,
+                    detail: None,
+                    base: line.first().copied(),
+                    tip: line.last().copied(),
+                    centerline: line,
+                    length_px,
+                    mean_width_px: Some(mean_width),
+                    threshold,
+                    coarse_step_px: step,
+                    component_px,
+                    elapsed_ms: 0.0,
+                }
+            }
+            None => fail(
+                SegmentStatus::TooShort,
+                "the tube's edges could not be found across the skeleton",
+                component_px,
+            ),
+        }
+    }
+}
+
+/// Base first: by the base's direction, or the tip being the end farther from the base, or
+/// the end nearer the left edge.
+fn orient(points: &mut [Point], base: &BaseHint, step: f64) {
+    let n = points.len();
+    if n < 2 {
+        return;
+    }
+    let reverse = match base {
+        BaseHint::LeftEdge => points[0][0] > points[n - 1][0],
+        BaseHint::Pixel { x, y, direction } => {
+            let Some(c) = curve::closest_point(points, [*x, *y]) else {
+                return;
+            };
+            match direction {
+                Some(d) => {
+                    let m = ((10.0 / step).ceil() as usize).max(2);
+                    let a = points[c.segment.saturating_sub(m)];
+                    let b = points[(c.segment + 1 + m).min(n - 1)];
+                    (b[0] - a[0]) * d[0] + (b[1] - a[1]) * d[1] < 0.0
+                }
+                None => {
+                    let cum = curve::cumulative_length(points);
+                    let at = cum[c.segment];
+                    at > cum[n - 1] - at
+                }
+            }
+        }
+    };
+    if reverse {
+        points.reverse();
+    }
+}

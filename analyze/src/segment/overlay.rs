@@ -1,0 +1,51 @@
+//! Drawing a segmentation over its frame for a person to check: the centerline in green, the
+//! base as a blue ring and the tip as a red ring.
+
+use super::Segmentation;
+use crate::image_io::{ImageRef, RgbImage};
+
+const LINE: [u8; 3] = [40, 255, 60];
+const BASE: [u8; 3] = [40, 120, 255];
+const TIP: [u8; 3] = [255, 40, 40];
+
+/// The frame with `seg` drawn on it.
+pub fn overlay(image: ImageRef<'_>, seg: &Segmentation) -> RgbImage {
+    let mut out = RgbImage {
+        width: image.width,
+        height: image.height,
+        data: image.data.to_vec(),
+    };
+    for w in seg.centerline.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let n = ((b[0] - a[0]).hypot(b[1] - a[1]) * 4.0).ceil().max(1.0) as usize;
+        for k in 0..=n {
+            let t = k as f64 / n as f64;
+            put(
+                &mut out,
+                a[0] + (b[0] - a[0]) * t,
+                a[1] + (b[1] - a[1]) * t,
+                LINE,
+            );
+        }
+    }
+    let r = (f64::from(image.width) / 160.0).max(4.0);
+    for (p, colour) in [(seg.base, BASE), (seg.tip, TIP)] {
+        if let Some(p) = p {
+            let n = (r * 8.0) as usize;
+            for k in 0..n {
+                let a = k as f64 / n as f64 * std::f64::consts::TAU;
+                put(&mut out, p[0] + r * a.cos(), p[1] + r * a.sin(), colour);
+            }
+        }
+    }
+    out
+}
+
+fn put(img: &mut RgbImage, x: f64, y: f64, colour: [u8; 3]) {
+    let (xi, yi) = (x.round(), y.round());
+    if xi < 0.0 || yi < 0.0 || xi >= f64::from(img.width) || yi >= f64::from(img.height) {
+        return;
+    }
+    let i = ((yi as usize) * img.width as usize + xi as usize) * 3;
+    img.data[i..i + 3].copy_from_slice(&colour);
+}

@@ -1,0 +1,382 @@
+//! Sub-pixel centre of the tube across the curve. At each probe point the difference image is
+//! sampled (bilinearly, every half pixel) along the normal; the run above the threshold that
+//! holds the point (gaps of up to 2 px bridged) gives the two edges, each placed where the
+//! profile falls to half of its peak just inside that edge (the tube's anti-aliased border,
+//! coverage 1/2); the centre is their midpoint. Probes whose width or offset stand out from
+//! their neighbours' running median (a dark clutter line under the tube's dark edge, a JPEG
+//! block) are dropped. Also the tip: the same half-peak crossing along the curve's end
+//! tangent.
+
+use super::background::{CachedDifference, Difference};
+use crate::curve::Point;
+
+/// Default profile sampling step (px).
+const DT: f64 = 0.5;
+/// Largest gap below the threshold bridged inside a run (px).
+const GAP_PX: f64 = 2.0;
+/// Window inside an edge searched for the peak (px).
+const PEAK_PX: f64 = 2.0;
+
+/// One probe across the tube.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Probe {
+    /// The centre (px).
+    pub centre: Point,
+    /// Signed offset of the centre from the probe point along the normal (px).
+    pub offset: f64,
+    /// Width between the two edges (px).
+    pub width: f64,
+}
+
+/// Samples `count` points `p + (t0 + k dt) dir`; outside the image reads 0.
+fn profile(
+    diff: &mut CachedDifference<'_>,
+    p: Point,
+    dir: Point,
+    (t0, dt): (f64, f64),
+    count: usize,
+    out: &mut Vec<f64>,
+) {
+    out.clear();
+    out.extend((0..count).map(|k| {
+        let t = t0 + k as f64 * dt;
+        diff.sample(p[0] + t * dir[0], p[1] + t * dir[1])
+            .unwrap_or(0.0)
+    }));
+}
+
+/// The outward half-peak crossing from the run edge `edge` (index of the outermost sample at
+/// or above threshold), moving by `step` (-1 left, +1 right); a fractional index.
+fn half_peak_edge(v: &[f64], edge: usize, inward: isize, peak: usize) -> Option<f64> {
+    let n = v.len() as isize;
+    let mut peak_i = edge as isize;
+    for k in 0..=peak as isize {
+        let i = edge as isize + inward * k;
+        if i < 0 || i >= n {
+            break;
+        }
+        if v[i as usize] > v[peak_i as usize] {
+            peak_i = i;
+        }
+    }
+    let level = 0.5 * v[peak_i as usize];
+    let mut i = peak_i;
+    loop {
+        let next = i - inward;
+        if next < 0 || next >= n {
+            return None;
+        }
+        let (a, b) = (v[i as usize], v[next as usize]);
+        if b < level {
+            let f = (a - level) / (a - b);
+            return Some(i as f64 - inward as f64 * f);
+        }
+        i = next;
+    }
+}
+
+/// The run above `threshold` containing (or nearest, within `search` samples) index `c`:
+/// `(first, last)`, bridging gaps of up to `gap` samples.
+fn run_around(
+    v: &[f64],
+    c: usize,
+    threshold: f64,
+    search: usize,
+    gap: usize,
+) -> Option<(usize, usize)> {
+    let n = v.len();
+    let seed = (0..=search).find_map(|d| {
+        [c.checked_sub(d), Some(c + d).filter(|&i| i < n)]
+            .into_iter()
+            .flatten()
+            .find(|&i| v[i] >= threshold)
+    })?;
+    let mut lo = seed;
+    while let Some(next) = (1..=gap + 1)
+        .filter_map(|g| lo.checked_sub(g))
+        .find(|&i| v[i] >= threshold)
+    {
+        lo = next;
+    }
+    let mut hi = seed;
+    while let Some(next) = (1..=gap + 1)
+        .map(|g| hi + g)
+        .filter(|&i| i < n)
+        .find(|&i| v[i] >= threshold)
+    {
+        hi = next;
+    }
+    Some((lo, hi))
+}
+
+/// Probes the difference image of one frame (and keeps the profile's scratch space).
+pub(crate) struct Prober<'a> {
+    diff: CachedDifference<'a>,
+    values: Vec<f64>,
+    dt: f64,
+}
+
+impl<'a> Prober<'a> {
+    pub fn new(diff: Difference<'a>) -> Self {
+        Self {
+            diff: CachedDifference::new(diff),
+            values: Vec::new(),
+            dt: DT,
+        }
+    }
+
+    /// Sets the profile sampling step (px; default 0.5).
+    pub fn set_step(&mut self, dt: f64) {
+        self.dt = dt.clamp(0.1, 2.0);
+    }
+
+    fn gap(&self) -> usize {
+        (GAP_PX / self.dt).round() as usize
+    }
+
+    fn peak(&self) -> usize {
+        (PEAK_PX / self.dt).round() as usize
+    }
+
+    /// Probes across at `p` with unit normal `n`, out to `half_range` px each way; `search` px
+    /// is how far from `p` the tube may start.
+    pub fn across(
+        &mut self,
+        p: Point,
+        n: Point,
+        half_range: f64,
+        search: f64,
+        threshold: f64,
+    ) -> Option<Probe> {
+        self.across_smoothed(p, n, half_range, search, threshold, false)
+    }
+
+    /// [`Prober::across`]; with `along`, the profile is the mean of three parallel ones 1 px
+    /// apart along the tube (JPEG block noise on a thin tube averages out; the edges across
+    /// stay sharp).
+    pub fn across_smoothed(
+        &mut self,
+        p: Point,
+        n: Point,
+        half_range: f64,
+        search: f64,
+        threshold: f64,
+        along: bool,
+    ) -> Option<Probe> {
+        let dt = self.dt;
+        let (gap, peak) = (self.gap(), self.peak());
+        let count = (2.0 * half_range / dt).ceil() as usize + 1;
+        let t0 = -((count - 1) as f64) * dt / 2.0;
+        profile(&mut self.diff, p, n, (t0, dt), count, &mut self.values);
+        if along {
+            let t = [n[1], -n[0]];
+            let mut side = Vec::with_capacity(count);
+            for s in [-1.0, 1.0] {
+                let q = [p[0] + s * t[0], p[1] + s * t[1]];
+                profile(&mut self.diff, q, n, (t0, dt), count, &mut side);
+                for (v, w) in self.values.iter_mut().zip(&side) {
+                    *v += w;
+                }
+            }
+            for v in &mut self.values {
+                *v /= 3.0;
+            }
+        }
+        let v = &self.values;
+        let c = (count - 1) / 2;
+        let (lo, hi) = run_around(v, c, threshold, (search / dt).ceil() as usize, gap)?;
+        if lo == 0 || hi == count - 1 {
+            return None;
+        }
+        let left = half_peak_edge(v, lo, 1, peak)?;
+        let right = half_peak_edge(v, hi, -1, peak)?;
+        let (el, er) = (t0 + left * dt, t0 + right * dt);
+        let width = er - el;
+        if width <= 0.0 {
+            return None;
+        }
+        let offset = 0.5 * (el + er);
+        Some(Probe {
+            centre: [p[0] + offset * n[0], p[1] + offset * n[1]],
+            offset,
+            width,
+        })
+    }
+
+    /// Follows the tube from `start` along the unit direction `dir` in steps of 1 px, probing
+    /// across at each step (tube width about `width`): a probe is kept if its width is within
+    /// half to one and a half times the recent widths and its centre near the predicted one;
+    /// the direction follows the kept centres. Misses (where a clutter line crosses under the
+    /// tube, or the mask breaks) are stepped over along the current direction; stops after
+    /// more than `max(8, 1.5 w)` consecutive misses or `max_steps` steps. Returns the kept
+    /// centres and widths.
+    #[allow(clippy::too_many_arguments)]
+    pub fn track(
+        &mut self,
+        start: Point,
+        dir: Point,
+        width: f64,
+        max_half: f64,
+        threshold: f64,
+        max_steps: usize,
+    ) -> Vec<(Point, f64)> {
+        let mut out: Vec<(Point, f64)> = Vec::new();
+        let mut recent = vec![width];
+        let (mut pos, mut last, mut dir) = (start, start, dir);
+        let mut misses = 0usize;
+        for _ in 0..max_steps {
+            let w_ref = {
+                let tail = &recent[recent.len().saturating_sub(5)..];
+                let mut t = tail.to_vec();
+                t.sort_by(f64::total_cmp);
+                t[t.len() / 2]
+            };
+            pos = [pos[0] + dir[0], pos[1] + dir[1]];
+            let n = [-dir[1], dir[0]];
+            let range = (0.75 * w_ref + 3.0).min(max_half);
+            let probe = self
+                .across_smoothed(pos, n, range, 1.0 + 0.15 * w_ref, threshold, true)
+                .filter(|p| {
+                    p.width >= 0.5 * w_ref
+                        && p.width <= 1.5 * w_ref
+                        && p.offset.abs() <= 0.25 * w_ref + 0.75
+                });
+            match probe {
+                Some(p) => {
+                    let step = [p.centre[0] - last[0], p.centre[1] - last[1]];
+                    let len = step[0].hypot(step[1]);
+                    if len > 0.5 {
+                        let d = [
+                            0.7 * dir[0] + 0.3 * step[0] / len,
+                            0.7 * dir[1] + 0.3 * step[1] / len,
+                        ];
+                        let dl = d[0].hypot(d[1]);
+                        dir = [d[0] / dl, d[1] / dl];
+                    }
+                    out.push((p.centre, p.width));
+                    recent.push(p.width);
+                    (last, pos, misses) = (p.centre, p.centre, 0);
+                }
+                None => {
+                    misses += 1;
+                    if misses as f64 > (1.5 * w_ref).max(8.0) {
+                        break;
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The distance (px) from `p` along the unit direction `d` to the tube's end: the first
+    /// point past `p` where the profile falls below half the level inside (the median over
+    /// the `back` px before `p`), searched up to `reach` px. `None` if `p` does not lie in the
+    /// tube (inside level below `threshold`) or no end is found.
+    pub fn end_along(
+        &mut self,
+        p: Point,
+        d: Point,
+        back: f64,
+        reach: f64,
+        threshold: f64,
+    ) -> Option<f64> {
+        let dt = self.dt;
+        let nb = (back / dt).ceil() as usize;
+        let count = nb + (reach / dt).ceil() as usize + 1;
+        profile(
+            &mut self.diff,
+            p,
+            d,
+            (-(nb as f64) * dt, dt),
+            count,
+            &mut self.values,
+        );
+        let v = &self.values;
+        let mut inside = v[..=nb].to_vec();
+        inside.sort_by(f64::total_cmp);
+        let level = 0.5 * inside[inside.len() / 2];
+        if 2.0 * level < threshold {
+            return None;
+        }
+        (nb + 1..count).find(|&i| v[i] < level).map(|i| {
+            let (a, b) = (v[i - 1], v[i]);
+            let f = if a > b { (a - level) / (a - b) } else { 1.0 };
+            ((i - 1 - nb) as f64 + f.clamp(0.0, 1.0)) * dt
+        })
+    }
+}
+
+/// Marks as rejected (`None`) probes whose width or offset differ from the running median of
+/// their accepted neighbours (`half_window` each way) by more than `max(1 px, 10 %)` of the
+/// median width (width) or `max(0.75 px, 8 %)` (offset).
+pub(crate) fn reject_outliers(probes: &mut [Option<Probe>], half_window: usize) {
+    let accepted: Vec<(usize, Probe)> = probes
+        .iter()
+        .enumerate()
+        .filter_map(|(i, p)| p.map(|p| (i, p)))
+        .collect();
+    let m = accepted.len();
+    if m < 3 {
+        return;
+    }
+    let median = |vals: &mut Vec<f64>| {
+        let mid = vals.len() / 2;
+        *vals.select_nth_unstable_by(mid, f64::total_cmp).1
+    };
+    let mut widths = Vec::new();
+    let mut offsets = Vec::new();
+    for (k, &(i, p)) in accepted.iter().enumerate() {
+        let lo = k.saturating_sub(half_window);
+        let hi = (k + half_window + 1).min(m);
+        widths.clear();
+        offsets.clear();
+        for &(_, q) in &accepted[lo..hi] {
+            widths.push(q.width);
+            offsets.push(q.offset);
+        }
+        let w = median(&mut widths);
+        let o = median(&mut offsets);
+        if (p.width - w).abs() > (0.10 * w).max(1.0) || (p.offset - o).abs() > (0.08 * w).max(0.75)
+        {
+            probes[i] = None;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn half_peak_edges_of_a_ramp_are_at_half_coverage() {
+        // Coverage ramps 0 -> 1 over one pixel around t = 2 and back around t = 8.
+        let v: Vec<f64> = (0..21)
+            .map(|k| {
+                let t = k as f64 * DT;
+                let c = (t - 1.5).clamp(0.0, 1.0).min((8.5 - t).clamp(0.0, 1.0));
+                100.0 * c
+            })
+            .collect();
+        let (lo, hi) = run_around(&v, 10, 20.0, 2, 4).unwrap();
+        let l = half_peak_edge(&v, lo, 1, 4).unwrap() * DT;
+        let r = half_peak_edge(&v, hi, -1, 4).unwrap() * DT;
+        assert!((l - 2.0).abs() < 1e-9, "{l}");
+        assert!((r - 8.0).abs() < 1e-9, "{r}");
+    }
+
+    #[test]
+    fn runs_bridge_short_gaps_only() {
+        let mut v = vec![0.0; 40];
+        for x in &mut v[10..30] {
+            *x = 50.0;
+        }
+        v[15] = 0.0;
+        v[16] = 0.0;
+        assert_eq!(run_around(&v, 20, 20.0, 2, 4), Some((10, 29)));
+        for x in &mut v[12..18] {
+            *x = 0.0;
+        }
+        assert_eq!(run_around(&v, 20, 20.0, 2, 4), Some((18, 29)));
+        assert_eq!(run_around(&v, 5, 20.0, 2, 4), None);
+    }
+}
