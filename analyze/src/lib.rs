@@ -49,6 +49,7 @@ pub mod calibrate;
 pub mod curve;
 pub mod error;
 pub mod image_io;
+pub mod metrics;
 pub mod segment;
 pub mod session;
 
