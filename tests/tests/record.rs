@@ -24,6 +24,19 @@ fn now_nanos() -> u64 {
         .as_nanos() as u64
 }
 
+/// Start a `--realtime` recording of a bundled scenario into `out`.
+fn spawn_realtime(name: &str, out: &Path) -> std::process::Child {
+    Command::new(binary("ctr-record"))
+        .args(["sim", "--quiet", "--force", "--realtime", "--scenario"])
+        .arg(scenario(name))
+        .arg("--out")
+        .arg(out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
 /// Per topic: the sequence numbers are 0, 1, 2, ... (nothing missing in the middle).
 fn assert_contiguous(reader: &SessionReader) {
     for ch in &reader.info().channels {
@@ -138,15 +151,7 @@ fn a_killed_realtime_recording_is_recovered_up_to_about_the_last_second() {
     let out = dir.join("killed.mcap");
     let recovered = dir.join("recovered.mcap");
     let _ = std::fs::remove_file(&recovered);
-    let mut child = Command::new(binary("ctr-record"))
-        .args(["sim", "--quiet", "--force", "--realtime", "--scenario"])
-        .arg(scenario("target1.toml"))
-        .arg("--out")
-        .arg(&out)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_realtime("target1.toml", &out);
     // Let it record for a few seconds of wall time, then SIGKILL it mid-session.
     let start = Instant::now();
     while start.elapsed() < Duration::from_millis(4500) {
@@ -198,15 +203,7 @@ fn a_killed_realtime_recording_is_recovered_up_to_about_the_last_second() {
 fn sigint_finishes_a_realtime_recording_cleanly() {
     let dir = scratch_dir("record_sigint");
     let out = dir.join("interrupted.mcap");
-    let child = Command::new(binary("ctr-record"))
-        .args(["sim", "--quiet", "--force", "--realtime", "--scenario"])
-        .arg(scenario("target2.toml"))
-        .arg("--out")
-        .arg(&out)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = spawn_realtime("target2.toml", &out);
     std::thread::sleep(Duration::from_millis(2500));
     let k = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
