@@ -426,6 +426,7 @@ fn replaying_a_bench_session_with_its_desired_shape_reproduces_its_steps() {
         settings: &session.settings.0,
         q_init: &session.q_init.0,
         desired_period_nanos: 200 * MS,
+        desired_at_nanos: &[],
     };
     let run = run_controller(&setup, ControllerKind::QpShape, &waypoints, &|| {}).unwrap();
     assert_eq!(run.messages.len(), recorded.len());
@@ -504,4 +505,44 @@ fn replaying_a_bench_session_with_its_desired_shape_reproduces_its_steps() {
         let session = r.session_metadata().unwrap().unwrap();
         assert_eq!(session.controller, out.controller.key());
     }
+}
+
+#[test]
+fn the_desired_shape_is_current_at_every_frame_time() {
+    let (bytes, _, _) = bench_session();
+    let reader = SessionReader::from_bytes("bench.mcap", bytes).unwrap();
+    let session =
+        Session::from_reader(&reader, Path::new("bench.mcap"), &InputOptions::default()).unwrap();
+    let tube_set = &session.tube_set.0;
+    let model = Model::new(tube_set.clone(), Default::default()).unwrap();
+    let limits = JointLimits::new(tube_set);
+    let waypoints: Vec<Waypoint> = session
+        .commands
+        .iter()
+        .take(100)
+        .map(|c| Waypoint {
+            command: c.clone(),
+            desired_mm: c.point_mm,
+        })
+        .collect();
+    let times: Vec<u64> = waypoints.iter().map(|w| w.command.log_time_nanos).collect();
+    // Frame times halfway between waypoints 10 and 11 and between 40 and 41, exactly at 70,
+    // and one before the first waypoint (it sees nothing new).
+    let at = [
+        times[0] - 1,
+        (times[10] + times[11]) / 2,
+        (times[40] + times[41]) / 2,
+        times[70],
+    ];
+    let setup = RunSetup {
+        model: &model,
+        limits: &limits,
+        settings: &session.settings.0,
+        q_init: &session.q_init.0,
+        desired_period_nanos: u64::MAX / 4,
+        desired_at_nanos: &at,
+    };
+    let run = run_controller(&setup, ControllerKind::Dls, &waypoints, &|| {}).unwrap();
+    let published: Vec<usize> = run.desired.iter().map(|(k, _)| *k).collect();
+    assert_eq!(published, vec![0, 10, 40, 70, 99]);
 }

@@ -232,6 +232,11 @@ pub fn run_bag(
         None
     };
     let slots = render::plan_slots(&session, &waypoints, config.render);
+    let frame_times: Vec<u64> = slots
+        .iter()
+        .filter(|s| !s.frames.is_empty())
+        .map(|s| s.log_time_nanos)
+        .collect();
     let frames_per_run: usize = if config.render {
         slots.iter().map(|s| s.frames.len()).sum()
     } else {
@@ -260,6 +265,7 @@ pub fn run_bag(
         settings,
         q_init: &session.q_init.0,
         desired_period_nanos: (1e9 / desired_rate_hz).round() as u64,
+        desired_at_nanos: &frame_times,
     };
     let ctx = OutputContext {
         session: &session,

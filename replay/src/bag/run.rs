@@ -1,7 +1,7 @@
 //! One controller over a replay's waypoints (Algorithm 1 from the session's initial joint
 //! values): a step per waypoint with the target and the desired-shape point given, the step
 //! records, the `ControllerStep` messages, and the desired shape as a path at the session's
-//! desired-shape rate and at the last waypoint. A step the controller refuses is recorded
+//! desired-shape rate, before every camera frame and at the last waypoint. A step the controller refuses is recorded
 //! (status `error: …`, the robot stays where it is) and the replay goes on, as on the bench.
 
 use std::time::{Duration, Instant};
@@ -95,6 +95,10 @@ pub struct RunSetup<'a> {
     /// The desired shape is published when at least this long has passed since the last time
     /// (ns), and at the last waypoint.
     pub desired_period_nanos: u64,
+    /// Times (log time, ns, sorted) at which the desired shape must be current: it is also
+    /// published at the last waypoint at or before each (the camera frames, so that the
+    /// analyzer compares every frame with the desired shape of its instant).
+    pub desired_at_nanos: &'a [u64],
 }
 
 /// Runs `kind` over `waypoints`; `on_step` is called after each one.
@@ -120,6 +124,7 @@ pub fn run_controller(
     let mut messages = Vec::with_capacity(waypoints.len());
     let mut desired = Vec::new();
     let mut last_desired: Option<u64> = None;
+    let mut next_at = 0;
     for (k, w) in waypoints.iter().enumerate() {
         let header = Header::new(w.command.stamp_nanos, ctr_formats::topics::FRAME_ROBOT);
         let index = k as u32;
@@ -169,7 +174,19 @@ pub fn run_controller(
         }
         let t = w.command.log_time_nanos;
         let due = last_desired.is_none_or(|last| t >= last + setup.desired_period_nanos);
-        if due || k + 1 == waypoints.len() {
+        // A frame between this waypoint and the next sees the desired shape after this one.
+        let next_t = waypoints
+            .get(k + 1)
+            .map_or(u64::MAX, |n| n.command.log_time_nanos);
+        let mut frame_due = false;
+        while let Some(&at) = setup.desired_at_nanos.get(next_at) {
+            if at >= next_t {
+                break;
+            }
+            frame_due |= at >= t;
+            next_at += 1;
+        }
+        if due || frame_due || k + 1 == waypoints.len() {
             desired.push((k, desired_path(ctl.desired(), w.command.stamp_nanos)));
             last_desired = Some(t);
         }
