@@ -3,20 +3,23 @@
 //! [`plot_error_distributions`]) and the backbone's evolution along one path (Fig. 5,
 //! [`plot_backbone_evolution`]).
 //!
-//! Text is set in the embedded DejaVu Sans (`assets/DejaVuSans.ttf`), registered with plotters
-//! as `sans-serif` on first use. Colours follow the paper's Fig. 9: QP shape mint/teal, QP tip
-//! orange, DLS purple ([`controller_color`]). Empty input gives a valid plot saying "no data";
-//! non-finite values are left out.
+//! The primitives (embedded font, controller colours and markers, legends, axes) are
+//! `ctr-figures`'; colours follow the paper's Fig. 9: QP shape mint/teal, QP tip orange, DLS
+//! purple. Empty input gives a valid plot saying "no data"; non-finite values are left out.
 
 use std::path::Path;
-use std::sync::OnceLock;
 
-use plotters::coord::Shift;
-use plotters::coord::types::RangedCoordf64;
-use plotters::element::DashedPathElement;
-use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
-use plotters::style::{FontStyle, register_font};
+use ctr_figures::axis::{decimal_label, error_axis, finite_max, integer_label, widen};
+use ctr_figures::draw::{
+    caption, chart_2d, draw_markers, draw_mesh, draw_no_data, title_and_legend,
+};
+use ctr_figures::plotters::coord::Shift;
+use ctr_figures::plotters::prelude::*;
+use ctr_figures::style::{
+    AXIS_DESC_PX, PANEL_TITLE_PX, TICK_LABEL_PX, controller_color, controller_marker, font,
+    ordered_controllers,
+};
+use ctr_figures::{DrawResult, Figure, FigureError, Symbol, txt};
 
 use super::output::display_name;
 use super::records::{BackboneTrace, PathRecord};
@@ -27,356 +30,13 @@ const SIZE_TALL_PX: (u32, u32) = (1600, 1100);
 /// Size of Figs. 5 and 6, panels side by side (px).
 const SIZE_WIDE_PX: (u32, u32) = (1600, 900);
 
-/// Font sizes (px), chosen to stay readable with the PNG shown at half size.
-const TITLE_PX: u32 = 40;
-const PANEL_TITLE_PX: u32 = 32;
-const AXIS_DESC_PX: u32 = 30;
-const TICK_LABEL_PX: u32 = 26;
-const LEGEND_PX: u32 = 28;
-
-/// Heights of the title strip and of the legend strip under it (px).
-const TITLE_STRIP_PX: u32 = 64;
-const LEGEND_STRIP_PX: u32 = 56;
-
 /// The fallback threshold of Algorithm 1, drawn in the tip-error panel (mm).
 const FALLBACK_THRESHOLD_MM: f64 = 3.0;
 
-/// Plot order of the controllers (as in Table II), unknown keys after these.
-const CONTROLLER_ORDER: [&str; 3] = ["qp-shape", "qp-tip", "dls"];
-
-/// The outcome of registering the embedded font, kept so it happens once (plotters draws no
-/// text without a registered font).
-static FONT: OnceLock<std::result::Result<(), String>> = OnceLock::new();
-
-/// Registers the embedded DejaVu Sans as `sans-serif` (once).
-fn ensure_font() -> std::result::Result<(), String> {
-    FONT.get_or_init(|| {
-        register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            include_bytes!("../../assets/DejaVuSans.ttf"),
-        )
-        .map_err(|_| "the embedded font assets/DejaVuSans.ttf is not a valid font".to_owned())
-    })
-    .clone()
-}
-
-/// The colour of a controller in every plot: `qp-shape` mint/teal, `qp-tip` orange, `dls`
-/// purple (the paper's Fig. 9), anything else grey.
-pub fn controller_color(controller: &str) -> RGBColor {
-    match controller {
-        "qp-shape" => RGBColor(0x1b, 0x9e, 0x77),
-        "qp-tip" => RGBColor(0xe6, 0x7e, 0x00),
-        "dls" => RGBColor(0x75, 0x54, 0xb3),
-        _ => RGBColor(0x60, 0x60, 0x60),
-    }
-}
-
-/// The marker shape of a controller (so the series differ without colour too).
-#[derive(Clone, Copy)]
-enum Marker {
-    Circle,
-    Triangle,
-    Square,
-}
-
-fn controller_marker(controller: &str) -> Marker {
-    match controller {
-        "qp-shape" => Marker::Circle,
-        "qp-tip" => Marker::Triangle,
-        _ => Marker::Square,
-    }
-}
-
-/// The controllers present in `keys`, in plot order.
-fn ordered_controllers<'a>(keys: impl Iterator<Item = &'a str>) -> Vec<String> {
-    let mut present: Vec<String> = Vec::new();
-    for key in keys {
-        if !present.iter().any(|k| k == key) {
-            present.push(key.to_owned());
-        }
-    }
-    present.sort_by_key(|k| {
-        (
-            CONTROLLER_ORDER
-                .iter()
-                .position(|c| c == k)
-                .unwrap_or(CONTROLLER_ORDER.len()),
-            k.clone(),
-        )
-    });
-    present
-}
-
-/// A drawing error as text.
-fn txt<T, E: std::fmt::Display>(r: std::result::Result<T, E>) -> std::result::Result<T, String> {
-    r.map_err(|e| e.to_string())
-}
-
-/// A figure drawable on any plotters backend.
-trait Figure {
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-    ) -> std::result::Result<(), String>;
-}
-
-fn output_error(path: &Path, reason: impl std::fmt::Display) -> ReplayError {
-    ReplayError::Output {
-        path: path.to_path_buf(),
-        reason: reason.to_string(),
-    }
-}
-
 /// Draws `figure` into `<dir>/<stem>.png` and `<dir>/<stem>.svg` (`dir` created if missing).
 fn render(dir: &Path, stem: &str, size_px: (u32, u32), figure: &impl Figure) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|e| output_error(dir, e))?;
-    let png = dir.join(format!("{stem}.png"));
-    ensure_font().map_err(|e| output_error(&png, e))?;
-    {
-        let root = BitMapBackend::new(&png, size_px).into_drawing_area();
-        txt(root.fill(&WHITE))
-            .and_then(|()| figure.draw(&root))
-            .and_then(|()| txt(root.present()))
-            .map_err(|e| output_error(&png, e))?;
-    }
-    let svg = dir.join(format!("{stem}.svg"));
-    {
-        let root = SVGBackend::new(&svg, size_px).into_drawing_area();
-        txt(root.fill(&WHITE))
-            .and_then(|()| figure.draw(&root))
-            .and_then(|()| txt(root.present()))
-            .map_err(|e| output_error(&svg, e))?;
-    }
-    Ok(())
-}
-
-fn font(size_px: u32) -> TextStyle<'static> {
-    ("sans-serif", size_px).into_font().color(&BLACK)
-}
-
-/// One legend entry's symbol.
-enum Symbol {
-    /// A controller's line with its marker.
-    Series(RGBColor, Marker),
-    /// A dashed line.
-    Dashed(RGBColor),
-    /// A plain line of the given width (px).
-    Line(RGBColor, u32),
-    /// A filled dot.
-    Dot(RGBColor),
-}
-
-/// Draws a marker centred at a pixel position.
-fn draw_marker_px<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    at: (i32, i32),
-    marker: Marker,
-    color: RGBColor,
-    radius_px: i32,
-) -> std::result::Result<(), String> {
-    let style = color.filled();
-    match marker {
-        Marker::Circle => txt(area.draw(&Circle::new(at, radius_px, style))),
-        Marker::Triangle => txt(area.draw(&TriangleMarker::new(at, radius_px + 1, style))),
-        Marker::Square => txt(area.draw(&Rectangle::new(
-            [
-                (at.0 - radius_px + 1, at.1 - radius_px + 1),
-                (at.0 + radius_px - 1, at.1 + radius_px - 1),
-            ],
-            style,
-        ))),
-    }
-}
-
-/// Draws a one-line legend centred in `area`.
-fn draw_legend<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    entries: &[(String, Symbol)],
-) -> std::result::Result<(), String> {
-    const SYMBOL_PX: i32 = 48;
-    const GAP_PX: i32 = 10;
-    const SPACING_PX: i32 = 44;
-    let style = font(LEGEND_PX).pos(Pos::new(HPos::Left, VPos::Center));
-    let widths: Vec<i32> = entries
-        .iter()
-        .map(|(label, _)| {
-            txt(area.estimate_text_size(label, &style)).map(|(w, _)| i32::try_from(w).unwrap_or(0))
-        })
-        .collect::<std::result::Result<_, _>>()?;
-    let total: i32 = widths.iter().map(|w| SYMBOL_PX + GAP_PX + w).sum::<i32>()
-        + SPACING_PX * (entries.len() as i32 - 1).max(0);
-    let (width, height) = area.dim_in_pixel();
-    let mut x = ((width as i32 - total) / 2).max(4);
-    let y = height as i32 / 2;
-    for ((label, symbol), w) in entries.iter().zip(&widths) {
-        let line = [(x, y), (x + SYMBOL_PX, y)];
-        match symbol {
-            Symbol::Series(color, marker) => {
-                txt(area.draw(&PathElement::new(line, color.stroke_width(2))))?;
-                draw_marker_px(area, (x + SYMBOL_PX / 2, y), *marker, *color, 8)?;
-            }
-            Symbol::Dashed(color) => {
-                txt(area.draw(&DashedPathElement::new(line, 10, 6, color.stroke_width(3))))?;
-            }
-            Symbol::Line(color, width_px) => {
-                txt(area.draw(&PathElement::new(line, color.stroke_width(*width_px))))?;
-            }
-            Symbol::Dot(color) => {
-                txt(area.draw(&Circle::new((x + SYMBOL_PX / 2, y), 8, color.filled())))?;
-            }
-        }
-        txt(area.draw(&Text::new(
-            label.clone(),
-            (x + SYMBOL_PX + GAP_PX, y),
-            style.clone(),
-        )))?;
-        x += SYMBOL_PX + GAP_PX + w + SPACING_PX;
-    }
-    Ok(())
-}
-
-/// Writes "no data" in the middle of `area`.
-fn draw_no_data<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-) -> std::result::Result<(), String> {
-    let (w, h) = area.dim_in_pixel();
-    let style = font(PANEL_TITLE_PX)
-        .color(&RGBColor(0x80, 0x80, 0x80))
-        .pos(Pos::new(HPos::Center, VPos::Center));
-    txt(area.draw(&Text::new("no data", (w as i32 / 2, h as i32 / 2), style)))
-}
-
-/// `[lo, hi]` widened to a non-zero, finite width.
-fn widen(lo: f64, hi: f64) -> (f64, f64) {
-    if !lo.is_finite() || !hi.is_finite() || hi < lo {
-        (0.0, 1.0)
-    } else if hi - lo < 1e-9 {
-        let pad = (lo.abs() * 0.1).max(0.5);
-        (lo - pad, hi + pad)
-    } else {
-        (lo, hi)
-    }
-}
-
-/// The largest finite value, if any.
-fn finite_max(values: impl Iterator<Item = f64>) -> Option<f64> {
-    values.filter(|v| v.is_finite()).reduce(f64::max)
-}
-
-/// A y-axis range from 0 to a little above `max` (and above `at_least`).
-fn error_axis(max: Option<f64>, at_least: f64) -> (f64, f64) {
-    let top = max.unwrap_or(0.0).max(at_least);
-    widen(0.0_f64.min(top), top * 1.08)
-}
-
-/// Integer tick labels, nothing between integers.
-fn integer_label(v: &f64) -> String {
-    if (v - v.round()).abs() < 1e-6 {
-        format!("{:.0}", v)
-    } else {
-        String::new()
-    }
-}
-
-/// Tick labels with a precision suited to the axis span.
-fn decimal_label(v: &f64) -> String {
-    let s = format!("{v:.2}");
-    let trimmed = s.trim_end_matches('0').trim_end_matches('.');
-    if trimmed == "-0" {
-        "0".to_owned()
-    } else {
-        trimmed.to_owned()
-    }
-}
-
-type Chart2d<'a, 'b, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
-
-/// A 2D chart with labelled axes on `area`.
-fn chart_2d<'a, DB: DrawingBackend>(
-    area: &'a DrawingArea<DB, Shift>,
-    title: Option<&str>,
-    x_range: (f64, f64),
-    y_range: (f64, f64),
-) -> std::result::Result<Chart2d<'a, 'a, DB>, String> {
-    let mut builder = ChartBuilder::on(area);
-    builder
-        .margin(14)
-        .margin_right(36)
-        .x_label_area_size(78)
-        .y_label_area_size(104);
-    if let Some(title) = title {
-        builder.caption(title, font(PANEL_TITLE_PX));
-    }
-    txt(builder.build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1))
-}
-
-/// Draws the mesh of a 2D chart.
-fn draw_mesh<DB: DrawingBackend>(
-    chart: &mut Chart2d<'_, '_, DB>,
-    x_desc: &str,
-    y_desc: &str,
-    x_labels: usize,
-    x_formatter: &dyn Fn(&f64) -> String,
-    y_formatter: &dyn Fn(&f64) -> String,
-) -> std::result::Result<(), String> {
-    txt(chart
-        .configure_mesh()
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .x_labels(x_labels)
-        .y_labels(8)
-        .x_label_formatter(x_formatter)
-        .y_label_formatter(y_formatter)
-        .label_style(font(TICK_LABEL_PX))
-        .axis_desc_style(font(AXIS_DESC_PX))
-        .light_line_style(TRANSPARENT)
-        .bold_line_style(RGBColor(0xe0, 0xe0, 0xe0))
-        .draw())
-}
-
-/// Draws markers at data coordinates.
-fn draw_markers<DB: DrawingBackend>(
-    chart: &mut Chart2d<'_, '_, DB>,
-    points: &[(f64, f64)],
-    marker: Marker,
-    color: RGBColor,
-) -> std::result::Result<(), String> {
-    const R: i32 = 7;
-    let style = color.filled();
-    match marker {
-        Marker::Circle => {
-            txt(chart.draw_series(points.iter().map(|&p| Circle::new(p, R, style))))?;
-        }
-        Marker::Triangle => {
-            txt(chart.draw_series(points.iter().map(|&p| TriangleMarker::new(p, R + 1, style))))?;
-        }
-        Marker::Square => {
-            txt(chart.draw_series(points.iter().map(|&p| {
-                EmptyElement::at(p) + Rectangle::new([(1 - R, 1 - R), (R - 1, R - 1)], style)
-            })))?;
-        }
-    }
-    Ok(())
-}
-
-/// Splits `root` into the title, a legend strip and the rest.
-fn title_and_legend<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    title: &str,
-    legend: &[(String, Symbol)],
-) -> std::result::Result<DrawingArea<DB, Shift>, String> {
-    // Drawn by hand: `DrawingArea::titled` leaves too little room above the glyphs.
-    let (title_area, body) = root.split_vertically(TITLE_STRIP_PX);
-    let (width, height) = title_area.dim_in_pixel();
-    txt(title_area.draw(&Text::new(
-        title.to_owned(),
-        (width as i32 / 2, height as i32 / 2 + 4),
-        font(TITLE_PX).pos(Pos::new(HPos::Center, VPos::Center)),
-    )))?;
-    let (legend_area, rest) = body.split_vertically(LEGEND_STRIP_PX);
-    draw_legend(&legend_area, legend)?;
-    Ok(rest)
+    ctr_figures::render(dir, stem, size_px, figure)
+        .map_err(|FigureError { path, reason }| ReplayError::Output { path, reason })
 }
 
 /// Fig. 4's data.
@@ -387,10 +47,7 @@ struct MaxErrorsFigure<'a> {
 }
 
 impl Figure for MaxErrorsFigure<'_> {
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-    ) -> std::result::Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
         let mut indices: Vec<u32> = self.paths.iter().map(|p| p.path).collect();
         indices.sort_unstable();
         indices.dedup();
@@ -536,10 +193,7 @@ struct DistributionsFigure<'a> {
 }
 
 impl Figure for DistributionsFigure<'_> {
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-    ) -> std::result::Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
         let controllers = ordered_controllers(self.paths.iter().map(|p| p.controller.as_str()));
         let legend: Vec<(String, Symbol)> = controllers
             .iter()
@@ -745,7 +399,7 @@ impl BackboneFigure<'_> {
         h_range: (f64, f64),
         z_range: (f64, f64),
         plot_px: (u32, u32),
-    ) -> std::result::Result<(), String> {
+    ) -> DrawResult {
         let grey = RGBColor(0xb4, 0xb4, 0xb4);
         let color = controller_color(&trace.controller);
         let mut chart = chart_2d(panel, None, h_range, z_range)?;
@@ -793,10 +447,7 @@ impl BackboneFigure<'_> {
 }
 
 impl Figure for BackboneFigure<'_> {
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-    ) -> std::result::Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
         let mut legend = vec![(
             format!(
                 "earlier backbones (every {})",
@@ -834,13 +485,11 @@ impl Figure for BackboneFigure<'_> {
             .dim_in_pixel();
         let [x_range, y_range, z_range] = projection_ranges(bounds_mm(self.traces), plot_px);
         for (column, trace) in columns.iter().zip(self.traces) {
-            let (caption_area, views) = column.split_vertically(caption_px);
-            let (w, h) = caption_area.dim_in_pixel();
-            txt(caption_area.draw(&Text::new(
-                format!("{}: x–z and y–z views", display_name(&trace.controller)),
-                (w as i32 / 2, h as i32 / 2 + 6),
-                font(PANEL_TITLE_PX).pos(Pos::new(HPos::Center, VPos::Center)),
-            )))?;
+            let views = caption(
+                column,
+                &format!("{}: x–z and y–z views", display_name(&trace.controller)),
+                caption_px,
+            )?;
             let views = views.split_evenly((1, 2));
             self.draw_projection(&views[0], trace, 0, x_range, z_range, plot_px)?;
             self.draw_projection(&views[1], trace, 1, y_range, z_range, plot_px)?;
@@ -1077,8 +726,6 @@ mod tests {
 
     #[test]
     fn bins_and_ranges_are_sane() {
-        assert_eq!(widen(2.0, 2.0), (1.5, 2.5));
-        assert_eq!(widen(f64::NAN, 1.0), (0.0, 1.0));
         assert_eq!(nice_bin_width(8.0, 10), 1.0);
         assert_eq!(nice_bin_width(7.3, 10), 1.0);
         assert_eq!(nice_bin_width(0.3, 6), 0.05);
@@ -1088,8 +735,5 @@ mod tests {
         assert!(count >= 1);
         assert_eq!(backbone_stride(106), 5);
         assert_eq!(backbone_stride(3), 1);
-        assert_eq!(integer_label(&3.0), "3");
-        assert_eq!(integer_label(&2.5), "");
-        assert_eq!(decimal_label(&2.50), "2.5");
     }
 }
