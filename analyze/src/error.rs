@@ -62,6 +62,14 @@ pub enum AnalyzeError {
         /// Why (too few points, coplanar, ...).
         reason: String,
     },
+    /// An output file (table, plot, page) could not be written.
+    #[error("{path}: {reason}")]
+    Output {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
     /// Reading the session file failed.
     #[error(transparent)]
     Formats(#[from] ctr_formats::FormatsError),

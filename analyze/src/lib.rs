@@ -50,6 +50,7 @@ pub mod curve;
 pub mod error;
 pub mod image_io;
 pub mod metrics;
+pub mod report;
 pub mod segment;
 pub mod session;
 

@@ -9,13 +9,15 @@ macro_rules! outln {
 }
 
 mod calibrate;
+mod report;
 mod segment;
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-/// Segments camera images and calibrates the cameras of CTR sessions.
+/// Segments camera images, calibrates the cameras and reports the pixel shape error of CTR
+/// sessions.
 #[derive(Debug, Parser)]
 #[command(name = "ctr-analyze", version, about, long_about = None)]
 pub struct Cli {
@@ -42,6 +44,18 @@ enum Command {
     /// session recorded. Exit status: 0 if every camera was calibrated, 1 if some camera's
     /// point set was degenerate, 2 on an error.
     Calibrate(calibrate::CalibrateArgs),
+    /// Measure runs (recorded sessions and `ctr-replay bag --render` replays) and write the
+    /// report: per target, phase and camera the maximum pixel shape error of QP shape and DLS
+    /// and the reduction ratio (reduction.csv, .parquet, .md), per run and per frame tables,
+    /// the computation time per waypoint, Figs. 8 and 9, the pixel error over time, and
+    /// index.html showing all of them.
+    ///
+    /// Runs are grouped by target (the session's scenario name or target) and controller; each
+    /// frame's centerline is compared with the desired shape of its instant (the replay's
+    /// /ctr/desired_shape, built from the session's commands) projected through the camera's
+    /// calibration. Exit status 0 on success, 2 on an error (an input that is not a run, a
+    /// missing event or topic, an unwritable output).
+    Report(report::ReportArgs),
 }
 
 /// Run the parsed command line.
@@ -49,7 +63,25 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Segment(args) => segment::run(&args),
         Command::Calibrate(args) => calibrate::run(&args),
+        Command::Report(args) => report::run(&args),
     }
+}
+
+/// A progress bar on stderr when it is a terminal (hidden otherwise).
+fn progress_bar(len: Option<u64>, template: &str) -> indicatif::ProgressBar {
+    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+    use std::io::IsTerminal;
+    let bar = if std::io::stderr().is_terminal() {
+        ProgressBar::with_draw_target(len, ProgressDrawTarget::stderr())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(template)
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar
 }
 
 /// Writes to stdout; a closed pipe (`| head`) is not an error.

@@ -1,0 +1,128 @@
+//! `ctr-analyze report`: arguments, their translation into a [`ReportConfig`], the progress
+//! bar and the printed summary (the headline reduction table and the files written).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, ValueEnum};
+use ctr_analyze::report::output::reduction_table;
+use ctr_analyze::report::{CalibrationMode, ReportConfig, ReportEvent, run_report};
+use ctr_analyze::{SegmentSettings, Threshold};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum CalibrationArg {
+    /// The calibration each run recorded (/<camera>/calibration), else an estimate.
+    Auto,
+    /// Only the recorded calibrations.
+    Recorded,
+    /// Estimated from the calibration phase of each target's recorded session (EM positions
+    /// and segmented tip pixels; normalized DLT, then Levenberg-Marquardt).
+    Estimated,
+}
+
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// Runs: recorded sessions (ctr-record) and replays made with `ctr-replay bag --render`,
+    /// as files or folders (a folder's *.mcap files; those that are not runs are skipped with
+    /// a note).
+    #[arg(value_name = "PATHS", required = true)]
+    inputs: Vec<PathBuf>,
+    /// Output folder (created if missing).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Where each camera's calibration comes from.
+    #[arg(long, value_enum, default_value = "auto")]
+    calibration: CalibrationArg,
+    /// A fixed threshold on the background difference (0-255) instead of Otsu's.
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..))]
+    threshold: Option<u8>,
+    /// Do not print the summary.
+    #[arg(long)]
+    quiet: bool,
+}
+
+impl ReportArgs {
+    fn config(&self) -> ReportConfig {
+        ReportConfig {
+            inputs: self.inputs.clone(),
+            out_dir: self.out.clone(),
+            calibration: match self.calibration {
+                CalibrationArg::Auto => CalibrationMode::Auto,
+                CalibrationArg::Recorded => CalibrationMode::Recorded,
+                CalibrationArg::Estimated => CalibrationMode::Estimated,
+            },
+            segment: SegmentSettings {
+                threshold: self.threshold.map_or(Threshold::Otsu, Threshold::Fixed),
+                ..SegmentSettings::default()
+            },
+            session_calibration: Default::default(),
+        }
+    }
+}
+
+pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
+    let config = args.config();
+    let bar = super::progress_bar(
+        None,
+        "{spinner} {msg} [{bar:30}] {pos}/{len} cameras ({elapsed})",
+    );
+    bar.set_message("opening runs");
+    let report = run_report(&config, &|event| match event {
+        ReportEvent::Opened { cameras, .. } => {
+            bar.set_length(cameras as u64);
+            bar.set_message("segmenting and measuring");
+        }
+        ReportEvent::CameraDone { run } => {
+            bar.set_message(run.to_owned());
+            bar.inc(1);
+        }
+        ReportEvent::Writing => bar.set_message("writing tables and plots"),
+    })?;
+    bar.finish_and_clear();
+    if args.quiet {
+        return Ok(ExitCode::SUCCESS);
+    }
+    let mut out = String::new();
+    outln!(
+        out,
+        "{} runs, {} targets -> {}",
+        report.runs.len(),
+        report.built.targets.len(),
+        config.out_dir.display()
+    );
+    for c in &report.built.cameras_chosen {
+        outln!(
+            out,
+            "target {}: camera {} shows the motion",
+            c.target,
+            c.camera
+        );
+    }
+    let chosen: Vec<_> = report
+        .built
+        .reduction
+        .iter()
+        .filter(|r| r.chosen)
+        .cloned()
+        .collect();
+    outln!(out, "\n{}", reduction_table(&chosen).markdown());
+    for t in &report.built.controller_timing {
+        outln!(
+            out,
+            "{}: {} waypoints, mean computation time {} ms per waypoint",
+            t.controller,
+            t.waypoints,
+            t.mean_solve_ms.map_or("–".into(), |v| format!("{v:.3}"))
+        );
+    }
+    for w in &report.warnings {
+        outln!(out, "note: {w}");
+    }
+    outln!(
+        out,
+        "\nopen {}",
+        config.out_dir.join("index.html").display()
+    );
+    super::emit(&out)?;
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,261 @@
+//! `ctr-analyze report` (Section V-B): runs (recorded sessions and `ctr-replay bag --render`
+//! replays) grouped by target and controller; per run, camera and measured phase the maximum
+//! over frames of the pixel shape error (the segmented centerline against the desired shape
+//! of the frame's instant, projected through the camera's calibration); the reduction ratio
+//! of QP shape against DLS per target, phase and camera, with the camera that shows the
+//! motion named per target; the controllers' computation time per waypoint; and the tables,
+//! plots and `index.html` ([`run_report`], written by [`output`]).
+//!
+//! The desired shape is the one the replayer builds from the session's commands: a replay's
+//! own `/ctr/desired_shape`, and for a recorded session that of a replay of it among the
+//! inputs (its own recorded desired shape when there is none; the report says which).
+
+pub mod build;
+pub mod measure;
+pub mod model;
+pub mod output;
+pub mod plots;
+pub mod runs;
+pub mod table;
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use crate::calibrate::session::{SessionCalibrationSettings, calibrate_camera};
+use crate::error::{AnalyzeError, Result};
+use crate::segment::SegmentSettings;
+use measure::{CalibrationUsed, RunMeasure, measure_run};
+use runs::{Run, RunKind, discover, open_run};
+
+/// Where each camera's calibration comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CalibrationMode {
+    /// The calibration the run recorded when it has one, else an estimate.
+    Auto,
+    /// The recorded calibration (an error without one).
+    Recorded,
+    /// Estimated from the calibration phase of the recorded session of the run's commands
+    /// (which must be among the inputs).
+    Estimated,
+}
+
+impl CalibrationMode {
+    /// `auto`, `recorded` or `estimated`.
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Recorded => "recorded",
+            Self::Estimated => "estimated",
+        }
+    }
+}
+
+/// What a report is made from and how.
+#[derive(Clone, Debug)]
+pub struct ReportConfig {
+    /// Run files and folders of runs.
+    pub inputs: Vec<PathBuf>,
+    /// Output folder (created if missing).
+    pub out_dir: PathBuf,
+    /// The calibrations.
+    pub calibration: CalibrationMode,
+    /// Segmentation of the measured frames.
+    pub segment: SegmentSettings,
+    /// Estimating a calibration from a session.
+    pub session_calibration: SessionCalibrationSettings,
+}
+
+/// Progress of [`run_report`].
+#[derive(Clone, Debug)]
+pub enum ReportEvent<'a> {
+    /// The runs are open: how many cameras will be measured in all.
+    Opened {
+        /// Runs.
+        runs: usize,
+        /// Camera measurements to come.
+        cameras: usize,
+    },
+    /// A run's camera is measured.
+    CameraDone {
+        /// The run.
+        run: &'a str,
+    },
+    /// Writing the tables and plots.
+    Writing,
+}
+
+/// A run and its measurement.
+#[derive(Debug)]
+pub struct MeasuredRun {
+    /// The run.
+    pub run: Run,
+    /// Its measurement.
+    pub measure: RunMeasure,
+}
+
+/// What [`run_report`] did.
+#[derive(Debug)]
+pub struct Report {
+    /// The runs measured, in input order.
+    pub runs: Vec<MeasuredRun>,
+    /// The tables and per-target data.
+    pub built: build::Built,
+    /// Files skipped (with why) and other notes.
+    pub warnings: Vec<String>,
+    /// The files written.
+    pub files: Vec<PathBuf>,
+}
+
+/// Opens the runs of `inputs`: a file given by name must be a run; files found in a folder
+/// that are not are skipped with a warning.
+///
+/// # Errors
+///
+/// A file given by name that is not a run; no runs at all.
+pub fn open_runs(inputs: &[PathBuf], warnings: &mut Vec<String>) -> Result<Vec<Run>> {
+    let mut runs = Vec::new();
+    for (path, explicit) in discover(inputs)? {
+        match open_run(&path) {
+            Ok(run) => runs.push(run),
+            Err(e) if !explicit => warnings.push(format!("skipped {}: {e}", path.display())),
+            Err(e) => return Err(e),
+        }
+    }
+    if runs.is_empty() {
+        let names: Vec<String> = inputs.iter().map(|p| p.display().to_string()).collect();
+        return Err(AnalyzeError::Session {
+            session: names.join(", "),
+            reason: "no runs (recorded sessions or replays with camera frames) found".into(),
+        });
+    }
+    Ok(runs)
+}
+
+/// The recorded session among `runs` whose commands `run` executed.
+fn recorded_source<'a>(runs: &'a [Run], run: &Run) -> Option<&'a Run> {
+    runs.iter()
+        .find(|r| r.kind == RunKind::Recorded && r.commands_id == run.commands_id)
+}
+
+/// The run whose `/ctr/desired_shape` `runs[k]` is measured against.
+fn desired_source(runs: &[Run], k: usize) -> &Run {
+    let run = &runs[k];
+    if run.kind == RunKind::Replay {
+        return run;
+    }
+    runs.iter()
+        .find(|r| r.kind == RunKind::Replay && r.commands_id == run.commands_id)
+        .unwrap_or(run)
+}
+
+/// Resolves every camera's calibration of every run (estimates computed once per recorded
+/// session and camera).
+fn calibrations(
+    runs: &[Run],
+    config: &ReportConfig,
+) -> Result<Vec<Vec<(String, CalibrationUsed)>>> {
+    let mut estimates: BTreeMap<(String, String), CalibrationUsed> = BTreeMap::new();
+    let mut out = Vec::with_capacity(runs.len());
+    for run in runs {
+        let mut cams = Vec::new();
+        for camera in run.session.cameras() {
+            let recorded = run.session.recorded_calibration(&camera)?;
+            let used = match (config.calibration, recorded) {
+                (CalibrationMode::Auto | CalibrationMode::Recorded, Some(rec)) => CalibrationUsed {
+                    projection: rec.projection,
+                    source: format!("recorded ({})", rec.source),
+                    rms_px: None,
+                },
+                (CalibrationMode::Recorded, None) => {
+                    return Err(AnalyzeError::for_run(
+                        run,
+                        format!(
+                            "--calibration recorded: no /{camera}/calibration topic \
+                             (try --calibration estimated)"
+                        ),
+                    ));
+                }
+                (CalibrationMode::Auto | CalibrationMode::Estimated, _) => {
+                    let key = (run.commands_id.clone(), camera.clone());
+                    if let Some(c) = estimates.get(&key) {
+                        c.clone()
+                    } else {
+                        let source = recorded_source(runs, run).ok_or_else(|| {
+                            AnalyzeError::for_run(
+                                run,
+                                format!(
+                                    "estimating the calibration of {camera} needs the recorded \
+                                     session of its commands (session id {}) among the inputs",
+                                    run.commands_id
+                                ),
+                            )
+                        })?;
+                        let result = calibrate_camera(
+                            &source.session,
+                            &camera,
+                            &config.session_calibration,
+                        )?;
+                        let est = result.estimate?;
+                        let used = CalibrationUsed {
+                            projection: est.projection,
+                            source: format!("estimated from {}", source.name),
+                            rms_px: Some(est.rms_px),
+                        };
+                        estimates.insert(key, used.clone());
+                        used
+                    }
+                }
+            };
+            cams.push((camera, used));
+        }
+        out.push(cams);
+    }
+    Ok(out)
+}
+
+/// Measures the runs of `config.inputs` and writes the report into `config.out_dir`.
+///
+/// # Errors
+///
+/// Inputs that are not runs (see [`open_runs`]); a run without the events, desired shape or
+/// frames the measurement needs; a calibration that cannot be had; an output that cannot be
+/// written. Frames that cannot be segmented are not errors: they are counted per run.
+pub fn run_report(config: &ReportConfig, progress: &dyn Fn(ReportEvent<'_>)) -> Result<Report> {
+    config.segment.validate()?;
+    let mut warnings = Vec::new();
+    let runs = open_runs(&config.inputs, &mut warnings)?;
+    let calibrations = calibrations(&runs, config)?;
+    progress(ReportEvent::Opened {
+        runs: runs.len(),
+        cameras: calibrations.iter().map(Vec::len).sum(),
+    });
+    let mut measures = Vec::with_capacity(runs.len());
+    for (k, run) in runs.iter().enumerate() {
+        let m = measure_run(
+            run,
+            desired_source(&runs, k),
+            &calibrations[k],
+            &config.segment,
+            &|| progress(ReportEvent::CameraDone { run: &run.name }),
+        )?;
+        measures.push(m);
+    }
+    let measured: Vec<MeasuredRun> = runs
+        .into_iter()
+        .zip(measures)
+        .map(|(run, measure)| MeasuredRun { run, measure })
+        .collect();
+    let built = build::build(&measured, &mut warnings);
+    progress(ReportEvent::Writing);
+    std::fs::create_dir_all(&config.out_dir).map_err(|source| AnalyzeError::Io {
+        path: config.out_dir.clone(),
+        source,
+    })?;
+    let files = output::write_all(&config.out_dir, config, &measured, &built, &warnings)?;
+    Ok(Report {
+        runs: measured,
+        built,
+        warnings,
+        files,
+    })
+}

@@ -1,0 +1,81 @@
+//! What the report knows about each target once every run is analysed: the data behind the
+//! tables and the plots ([`TargetData`]). Pixel coordinates follow the project's convention
+//! (x right, y down, origin top-left, pixel centres at integers); times are seconds since the
+//! target's `navigation_start` event; positions in the robot frame are in mm.
+
+use serde::Serialize;
+
+/// The phases of a session that the report measures, in order.
+pub const PHASES: [&str; 2] = ["navigation", "manipulation"];
+
+/// One target: the runs of its commands, per camera.
+#[derive(Clone, Debug, Serialize)]
+pub struct TargetData {
+    /// The target's label (e.g. `target1`).
+    pub target: String,
+    /// The target position (robot frame, mm), if the session says.
+    pub target_mm: Option<[f64; 3]>,
+    /// The commanded tip positions of the measured phases (robot frame, mm), in time order.
+    pub tip_commands_mm: Vec<[f64; 3]>,
+    /// The desired shape at the end of the session (robot frame, mm), base first.
+    pub desired_mm: Vec<[f64; 3]>,
+    /// Start of each measured phase (s since `navigation_start`), in order; the last phase
+    /// ends at `end_s`.
+    pub phases: Vec<PhaseSpan>,
+    /// The cameras, sorted by name.
+    pub cameras: Vec<CameraData>,
+}
+
+/// A phase's time span.
+#[derive(Clone, Debug, Serialize)]
+pub struct PhaseSpan {
+    /// `navigation` or `manipulation`.
+    pub phase: String,
+    /// Start (s since `navigation_start`).
+    pub start_s: f64,
+    /// End (s since `navigation_start`).
+    pub end_s: f64,
+}
+
+/// One camera of a target.
+#[derive(Clone, Debug, Serialize)]
+pub struct CameraData {
+    /// The camera's name (e.g. `cam_yz`).
+    pub camera: String,
+    /// Image width (px).
+    pub width: u32,
+    /// Image height (px).
+    pub height: u32,
+    /// Whether this is the camera the report uses for the target (the plane showing the
+    /// motion).
+    pub chosen: bool,
+    /// The runs seen by this camera, QP shape first, then QP tip, then DLS, then others.
+    pub runs: Vec<RunSeries>,
+}
+
+/// One run (one controller) as one camera saw it.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunSeries {
+    /// Controller key: `qp-shape`, `qp-tip`, `dls`, ...
+    pub controller: String,
+    /// The run's file name.
+    pub run: String,
+    /// The frames of the measured phases, in time order.
+    pub frames: Vec<FrameSample>,
+}
+
+/// One frame of a run.
+#[derive(Clone, Debug, Serialize)]
+pub struct FrameSample {
+    /// Time (s since `navigation_start`).
+    pub time_s: f64,
+    /// The phase it belongs to.
+    pub phase: String,
+    /// The pixel shape error (max distance from the centerline to the desired curve, px);
+    /// `None` if the frame could not be segmented.
+    pub error_px: Option<f64>,
+    /// The segmented centerline (px), base first; empty if segmentation failed.
+    pub centerline_px: Vec<[f64; 2]>,
+    /// The desired shape projected into the image (px), base first.
+    pub desired_px: Vec<[f64; 2]>,
+}
