@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use ctr_analyze::metrics::shape_errors;
-use ctr_analyze::report::measure::project_curve;
+use ctr_analyze::report::measure::{path_points_m, project_curve};
 use ctr_analyze::report::{CalibrationMode, ReportConfig, run_report};
 use ctr_formats::msgs::Path as PathMsg;
 use ctr_formats::{SessionReader, topics};
@@ -37,15 +37,7 @@ fn backbones(path: &Path) -> Vec<(u64, Vec<[f64; 3]>)> {
         .decoded::<PathMsg>(topics::BACKBONE)
         .unwrap()
         .into_iter()
-        .map(|m| {
-            let pts = m
-                .msg
-                .poses
-                .iter()
-                .map(|p| [p.pose.position.x, p.pose.position.y, p.pose.position.z])
-                .collect();
-            (m.log_time_nanos, pts)
-        })
+        .map(|m| (m.log_time_nanos, path_points_m(&m.msg)))
         .collect()
 }
 

@@ -115,15 +115,7 @@ impl DesiredTimeline {
             .reader()
             .decoded::<PathMsg>(topics::DESIRED_SHAPE)?
             .into_iter()
-            .map(|m| {
-                let points = m
-                    .msg
-                    .poses
-                    .iter()
-                    .map(|p| [p.pose.position.x, p.pose.position.y, p.pose.position.z])
-                    .collect();
-                (m.log_time_nanos, points)
-            })
+            .map(|m| (m.log_time_nanos, path_points_m(&m.msg)))
             .collect();
         shapes.sort_by_key(|(t, _)| *t);
         Ok(Self { shapes })
@@ -139,6 +131,14 @@ impl DesiredTimeline {
     pub fn last(&self) -> Option<&[[f64; 3]]> {
         self.shapes.last().map(|(_, p)| p.as_slice())
     }
+}
+
+/// The positions of a `nav_msgs/Path` (m, in its frame).
+pub fn path_points_m(path: &PathMsg) -> Vec<[f64; 3]> {
+    path.poses
+        .iter()
+        .map(|p| [p.pose.position.x, p.pose.position.y, p.pose.position.z])
+        .collect()
 }
 
 /// `points_m` through `projection`, leaving out points behind the camera.
