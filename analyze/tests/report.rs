@@ -9,6 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use ctr_analyze::metrics::shape_errors;
+use ctr_analyze::report::build::build;
 use ctr_analyze::report::measure::{path_points_m, project_curve};
 use ctr_analyze::report::{CalibrationMode, ReportConfig, run_report};
 use ctr_formats::msgs::Path as PathMsg;
@@ -27,6 +28,7 @@ fn config(inputs: Vec<PathBuf>, out: &Path) -> ReportConfig {
         calibration: CalibrationMode::Auto,
         segment: Default::default(),
         session_calibration: Default::default(),
+        cameras: Vec::new(),
     }
 }
 
@@ -94,7 +96,39 @@ fn pixel_errors_agree_with_the_true_shape_and_the_tables_are_complete() {
     assert_eq!(b.cameras_chosen.len(), 1);
     // Target 1 lies towards -y (9 mm) more than +x (7 mm): the y-z camera shows more motion.
     assert_eq!(b.cameras_chosen[0].camera, "cam_yz");
+    assert_eq!(b.cameras_chosen[0].chosen_by, "lateral motion");
     assert_eq!(b.reduction.len(), 4, "2 phases x 2 cameras");
+    // --camera overrides the choice; one that matches nothing is a note.
+    let mut notes = Vec::new();
+    let given = [
+        ("target1".to_owned(), "cam_xz".to_owned()),
+        ("target9".to_owned(), "cam_xz".to_owned()),
+    ];
+    let b2 = build(&report.runs, &given, &mut notes);
+    assert_eq!(b2.cameras_chosen[0].camera, "cam_xz");
+    assert_eq!(b2.cameras_chosen[0].chosen_by, "--camera");
+    assert!(
+        b2.reduction
+            .iter()
+            .all(|r| r.chosen == (r.camera == "cam_xz"))
+    );
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.contains("no run has target target9")),
+        "{notes:?}"
+    );
+    let mut notes = Vec::new();
+    let b3 = build(
+        &report.runs,
+        &[("target1".into(), "cam_top".into())],
+        &mut notes,
+    );
+    assert_eq!(b3.cameras_chosen[0].camera, "cam_yz");
+    assert!(
+        notes.iter().any(|n| n.contains("no camera cam_top")),
+        "{notes:?}"
+    );
     for row in &b.reduction {
         let (q, d) = (row.e_qp_px.unwrap(), row.e_dls_px.unwrap());
         let r = row.reduction_pct.unwrap();

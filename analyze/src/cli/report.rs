@@ -33,12 +33,27 @@ pub struct ReportArgs {
     /// Where each camera's calibration comes from.
     #[arg(long, value_enum, default_value = "auto")]
     calibration: CalibrationArg,
+    /// The camera to report for a target, as TARGET=CAMERA (repeatable); by default the one
+    /// in which the commanded tip moves farthest from the insertion axis.
+    #[arg(long = "camera", value_name = "TARGET=CAMERA", value_parser = parse_camera)]
+    cameras: Vec<(String, String)>,
     /// A fixed threshold on the background difference (0-255) instead of Otsu's.
     #[arg(long, value_parser = clap::value_parser!(u8).range(1..))]
     threshold: Option<u8>,
     /// Do not print the summary.
     #[arg(long)]
     quiet: bool,
+}
+
+fn parse_camera(s: &str) -> Result<(String, String), String> {
+    match s.split_once('=') {
+        Some((t, c)) if !t.trim().is_empty() && !c.trim().is_empty() => {
+            Ok((t.trim().to_owned(), c.trim().to_owned()))
+        }
+        _ => Err(format!(
+            "expected TARGET=CAMERA, e.g. target1=cam_xz; got `{s}`"
+        )),
+    }
 }
 
 impl ReportArgs {
@@ -56,6 +71,7 @@ impl ReportArgs {
                 ..SegmentSettings::default()
             },
             session_calibration: Default::default(),
+            cameras: self.cameras.clone(),
         }
     }
 }
@@ -91,12 +107,12 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         config.out_dir.display()
     );
     for c in &report.built.cameras_chosen {
-        outln!(
-            out,
-            "target {}: camera {} shows the motion",
-            c.target,
-            c.camera
-        );
+        let why = if c.chosen_by == "--camera" {
+            "(--camera)"
+        } else {
+            "shows the motion"
+        };
+        outln!(out, "target {}: camera {} {why}", c.target, c.camera);
     }
     let chosen: Vec<_> = report
         .built

@@ -133,6 +133,8 @@ pub struct CameraChoice {
     pub target: String,
     /// The chosen camera.
     pub camera: String,
+    /// `lateral motion` (the most lateral motion of the commanded tip) or `--camera`.
+    pub chosen_by: String,
     /// Each camera's lateral motion of the commanded tip (RMS px), by name.
     pub lateral_motion_px: Vec<(String, Option<f64>)>,
 }
@@ -191,15 +193,29 @@ fn phase_figures(cam: &CameraMeasure, phase: &str) -> (u64, u64, [Option<f64>; 4
     )
 }
 
-/// Builds the report's content from `runs`; notes (unmeasured frames, missing controllers)
-/// go to `warnings`.
-pub fn build(runs: &[MeasuredRun], warnings: &mut Vec<String>) -> Built {
+/// Builds the report's content from `runs`; `cameras` names the camera to report for some
+/// targets (`(target, camera)`, overriding the choice by motion); notes (unmeasured frames,
+/// missing controllers, overrides that match nothing) go to `warnings`.
+pub fn build(
+    runs: &[MeasuredRun],
+    cameras: &[(String, String)],
+    warnings: &mut Vec<String>,
+) -> Built {
     let targets: BTreeSet<&str> = runs.iter().map(|r| r.run.target.as_str()).collect();
     let mut built = Built::default();
     for target in targets {
         let mut group: Vec<&MeasuredRun> = runs.iter().filter(|r| r.run.target == target).collect();
         group.sort_by_key(|r| (controller_rank(&r.run.controller), r.run.name.clone()));
-        build_target(target, &group, &mut built, warnings);
+        let chosen = cameras
+            .iter()
+            .find(|(t, _)| t == target)
+            .map(|(_, c)| c.as_str());
+        build_target(target, &group, chosen, &mut built, warnings);
+    }
+    for (t, c) in cameras {
+        if !built.targets.iter().any(|d| &d.target == t) {
+            warnings.push(format!("--camera {t}={c}: no run has target {t}"));
+        }
     }
     let controllers: BTreeSet<&str> = runs.iter().map(|r| r.run.controller.as_str()).collect();
     let mut controllers: Vec<&str> = controllers.into_iter().collect();
@@ -225,6 +241,7 @@ pub fn build(runs: &[MeasuredRun], warnings: &mut Vec<String>) -> Built {
 fn build_target(
     target: &str,
     group: &[&MeasuredRun],
+    given_camera: Option<&str>,
     built: &mut Built,
     warnings: &mut Vec<String>,
 ) {
@@ -262,16 +279,32 @@ fn build_target(
             )
         })
         .collect();
-    let chosen = motion
+    let by_motion = motion
         .iter()
         .filter_map(|(n, m)| m.map(|m| (n, m)))
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(n, _)| n.clone())
         .or_else(|| camera_names.first().map(|s| (*s).to_owned()))
         .unwrap_or_default();
+    let chosen = match given_camera {
+        Some(c) if camera_names.contains(c) => c.to_owned(),
+        Some(c) => {
+            warnings.push(format!(
+                "--camera {target}={c}: the runs have no camera {c} ({}); reporting {by_motion}",
+                camera_names.iter().copied().collect::<Vec<_>>().join(", ")
+            ));
+            by_motion
+        }
+        None => by_motion,
+    };
     built.cameras_chosen.push(CameraChoice {
         target: target.to_owned(),
         camera: chosen.clone(),
+        chosen_by: if given_camera == Some(chosen.as_str()) {
+            "--camera".into()
+        } else {
+            "lateral motion".into()
+        },
         lateral_motion_px: motion,
     });
     for c in [QP_SHAPE, DLS] {

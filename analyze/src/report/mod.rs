@@ -63,6 +63,9 @@ pub struct ReportConfig {
     pub segment: SegmentSettings,
     /// Estimating a calibration from a session.
     pub session_calibration: SessionCalibrationSettings,
+    /// The camera to report per target, `(target, camera)`, where the choice by motion is
+    /// not wanted.
+    pub cameras: Vec<(String, String)>,
 }
 
 /// Progress of [`run_report`].
@@ -245,7 +248,7 @@ pub fn run_report(config: &ReportConfig, progress: &dyn Fn(ReportEvent<'_>)) -> 
         .zip(measures)
         .map(|(run, measure)| MeasuredRun { run, measure })
         .collect();
-    let built = build::build(&measured, &mut warnings);
+    let built = build::build(&measured, &config.cameras, &mut warnings);
     progress(ReportEvent::Writing);
     std::fs::create_dir_all(&config.out_dir).map_err(|source| AnalyzeError::Io {
         path: config.out_dir.clone(),

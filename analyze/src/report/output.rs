@@ -239,6 +239,10 @@ fn markdown(config: &ReportConfig, runs: &[MeasuredRun], b: &Built, warnings: &[
             b.cameras_chosen.iter().map(|c| c.camera.clone()),
         )
         .str(
+            "chosen by",
+            b.cameras_chosen.iter().map(|c| c.chosen_by.clone()),
+        )
+        .str(
             "lateral motion of the commanded tip (RMS px)",
             b.cameras_chosen.iter().map(|c| {
                 c.lateral_motion_px
