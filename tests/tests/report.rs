@@ -185,6 +185,20 @@ fn an_input_that_is_not_a_run_is_named() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o.stderr).contains("missing.mcap"));
+
+    let o = report(&[
+        sample_logs().to_str().unwrap(),
+        "--camera",
+        "target1",
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("TARGET=CAMERA"),
+        "{}",
+        text(&o.stderr)
+    );
 }
 
 #[test]
