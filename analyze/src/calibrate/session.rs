@@ -180,18 +180,7 @@ pub fn calibrate_camera(
     let frames = session.frames(camera)?;
     let background = session.background(camera, &frames)?;
     let segmenter = Segmenter::new(background, settings.segment.clone())?;
-    let em = if session
-        .reader()
-        .info()
-        .channel(topics::EM_TIP_POSE)
-        .is_some()
-    {
-        session
-            .reader()
-            .decoded::<PoseStamped>(topics::EM_TIP_POSE)?
-    } else {
-        Vec::new()
-    };
+    let em = session.decoded_or_empty::<PoseStamped>(topics::EM_TIP_POSE)?;
     let mut points = Vec::new();
     for (index, commanded_mm, start, end) in dwells(session, settings.dwell_skip_fraction) {
         let inside = |t: u64| t >= start && t <= end;

@@ -260,7 +260,7 @@ fn build_target(
         .iter()
         .map(|(_, p)| *p)
         .collect();
-    let t0 = source.measure.phases.first().map_or(0, |p| p.start_nanos);
+    let t0 = source.measure.start_nanos();
     let secs = |t: u64| (t as f64 - t0 as f64) * 1e-9;
 
     let camera_names: BTreeSet<&str> = group
@@ -324,7 +324,7 @@ fn build_target(
                 continue;
             };
             width_height = (cam.width, cam.height);
-            let run_t0 = r.measure.phases.first().map_or(t0, |p| p.start_nanos);
+            let run_t0 = r.measure.start_nanos();
             for phase in PHASES {
                 let (frames, measured, [max, mean, hausdorff, frechet]) = phase_figures(cam, phase);
                 if frames == 0 {

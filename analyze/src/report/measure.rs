@@ -10,7 +10,7 @@ use ctr_formats::topics;
 use super::model::PHASES;
 use super::runs::Run;
 use crate::calibrate::Projection;
-use crate::error::{AnalyzeError, Result};
+use crate::error::Result;
 use crate::metrics::{ShapeErrors, shape_errors};
 use crate::segment::{SegmentSettings, Segmenter};
 use crate::session::{Session, segment_frames};
@@ -32,7 +32,7 @@ pub struct PhaseWindow {
 ///
 /// # Errors
 ///
-/// [`AnalyzeError::Session`] without a `navigation_start` event.
+/// [`crate::AnalyzeError::Session`] without a `navigation_start` event.
 pub fn phase_windows(session: &Session) -> Result<Vec<PhaseWindow>> {
     let nav = session.event_time("navigation_start").ok_or_else(|| {
         session.error("no `navigation_start` event: the measured phases are unknown")
@@ -97,7 +97,7 @@ impl DesiredTimeline {
     ///
     /// # Errors
     ///
-    /// [`AnalyzeError::Session`] without a `/ctr/desired_shape` topic; the reader's error if
+    /// [`crate::AnalyzeError::Session`] without a `/ctr/desired_shape` topic; the reader's error if
     /// it does not decode.
     pub fn from_session(session: &Session) -> Result<Self> {
         if session
@@ -111,13 +111,13 @@ impl DesiredTimeline {
                 topics::DESIRED_SHAPE
             )));
         }
-        let mut shapes: Vec<(u64, Vec<[f64; 3]>)> = session
+        // Decoded in log-time order, which `at` relies on.
+        let shapes = session
             .reader()
             .decoded::<PathMsg>(topics::DESIRED_SHAPE)?
             .into_iter()
             .map(|m| (m.log_time_nanos, path_points_m(&m.msg)))
             .collect();
-        shapes.sort_by_key(|(t, _)| *t);
         Ok(Self { shapes })
     }
 
@@ -224,6 +224,14 @@ pub struct RunMeasure {
     pub desired_source: String,
 }
 
+impl RunMeasure {
+    /// The origin of the run's times (ns): the start of its first measured phase, the
+    /// `navigation_start` event.
+    pub fn start_nanos(&self) -> u64 {
+        self.phases.first().map_or(0, |p| p.start_nanos)
+    }
+}
+
 /// Segments the measured frames of `camera` and measures each against `desired`.
 ///
 /// # Errors
@@ -289,17 +297,8 @@ pub fn measure_camera(
 ///
 /// The reader's error if `/ctr/controller_step` does not decode.
 pub fn timing(session: &Session, phases: &[PhaseWindow]) -> Result<Timing> {
-    if session
-        .reader()
-        .info()
-        .channel(topics::CONTROLLER_STEP)
-        .is_none()
-    {
-        return Ok(Timing::default());
-    }
     let steps: Vec<ControllerStep> = session
-        .reader()
-        .decoded::<ControllerStep>(topics::CONTROLLER_STEP)?
+        .decoded_or_empty::<ControllerStep>(topics::CONTROLLER_STEP)?
         .into_iter()
         .filter(|m| phase_at(phases, m.log_time_nanos).is_some())
         .map(|m| m.msg)
@@ -327,26 +326,15 @@ pub fn timing(session: &Session, phases: &[PhaseWindow]) -> Result<Timing> {
 ///
 /// The reader's error if `/ctr/tip_command` does not decode.
 pub fn tip_commands_mm(session: &Session, phases: &[PhaseWindow]) -> Result<Vec<(u64, [f64; 3])>> {
-    if session
-        .reader()
-        .info()
-        .channel(topics::TIP_COMMAND)
-        .is_none()
-    {
-        return Ok(Vec::new());
-    }
-    let mut out: Vec<(u64, [f64; 3])> = session
-        .reader()
-        .decoded::<PointStamped>(topics::TIP_COMMAND)?
+    Ok(session
+        .decoded_or_empty::<PointStamped>(topics::TIP_COMMAND)?
         .into_iter()
         .filter(|m| phase_at(phases, m.log_time_nanos).is_some())
         .map(|m| {
             let p = m.msg.point;
             (m.log_time_nanos, [p.x * 1e3, p.y * 1e3, p.z * 1e3])
         })
-        .collect();
-    out.sort_by_key(|(t, _)| *t);
-    Ok(out)
+        .collect())
 }
 
 /// Measures `run` with the desired shape of `desired_from` (the run itself, or a replay of the
@@ -407,16 +395,6 @@ pub fn lateral_motion_px(projection: &Projection, tips_mm: &[[f64; 3]]) -> Optio
         })
         .collect();
     (!d.is_empty()).then(|| (d.iter().sum::<f64>() / d.len() as f64).sqrt())
-}
-
-impl AnalyzeError {
-    /// A report input error naming the run.
-    pub(crate) fn for_run(run: &Run, reason: impl Into<String>) -> Self {
-        Self::Session {
-            session: run.path.display().to_string(),
-            reason: reason.into(),
-        }
-    }
 }
 
 #[cfg(test)]

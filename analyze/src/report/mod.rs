@@ -151,6 +151,29 @@ fn desired_source(runs: &[Run], k: usize) -> &Run {
         .unwrap_or(run)
 }
 
+/// `camera`'s calibration estimated from the calibration phase of the recorded session whose
+/// commands `run` executed.
+fn estimate(
+    runs: &[Run],
+    run: &Run,
+    camera: &str,
+    config: &ReportConfig,
+) -> Result<CalibrationUsed> {
+    let source = recorded_source(runs, run).ok_or_else(|| {
+        run.session.error(format!(
+            "estimating the calibration of {camera} needs the recorded session of its commands \
+             (session id {}) among the inputs",
+            run.commands_id
+        ))
+    })?;
+    let est = calibrate_camera(&source.session, camera, &config.session_calibration)?.estimate?;
+    Ok(CalibrationUsed {
+        projection: est.projection,
+        source: format!("estimated from {}", source.name),
+        rms_px: Some(est.rms_px),
+    })
+}
+
 /// Resolves every camera's calibration of every run (estimates computed once per recorded
 /// session and camera).
 fn calibrations(
@@ -170,42 +193,20 @@ fn calibrations(
                     rms_px: None,
                 },
                 (CalibrationMode::Recorded, None) => {
-                    return Err(AnalyzeError::for_run(
-                        run,
-                        format!(
-                            "--calibration recorded: no /{camera}/calibration topic \
-                             (try --calibration estimated)"
-                        ),
-                    ));
+                    return Err(run.session.error(format!(
+                        "--calibration recorded: no /{camera}/calibration topic \
+                         (try --calibration estimated)"
+                    )));
                 }
                 (CalibrationMode::Auto | CalibrationMode::Estimated, _) => {
                     let key = (run.commands_id.clone(), camera.clone());
-                    if let Some(c) = estimates.get(&key) {
-                        c.clone()
-                    } else {
-                        let source = recorded_source(runs, run).ok_or_else(|| {
-                            AnalyzeError::for_run(
-                                run,
-                                format!(
-                                    "estimating the calibration of {camera} needs the recorded \
-                                     session of its commands (session id {}) among the inputs",
-                                    run.commands_id
-                                ),
-                            )
-                        })?;
-                        let result = calibrate_camera(
-                            &source.session,
-                            &camera,
-                            &config.session_calibration,
-                        )?;
-                        let est = result.estimate?;
-                        let used = CalibrationUsed {
-                            projection: est.projection,
-                            source: format!("estimated from {}", source.name),
-                            rms_px: Some(est.rms_px),
-                        };
-                        estimates.insert(key, used.clone());
-                        used
+                    match estimates.get(&key) {
+                        Some(c) => c.clone(),
+                        None => {
+                            let used = estimate(runs, run, &camera, config)?;
+                            estimates.insert(key, used.clone());
+                            used
+                        }
                     }
                 }
             };

@@ -96,7 +96,7 @@ fn frames_table(runs: &[MeasuredRun]) -> Table {
     let (mut index, mut time_s) = (Vec::new(), Vec::new());
     let mut e: [Vec<Option<f64>>; 4] = Default::default();
     for r in runs {
-        let t0 = r.measure.phases.first().map_or(0, |p| p.start_nanos);
+        let t0 = r.measure.start_nanos();
         for cam in &r.measure.cameras {
             for f in &cam.frames {
                 for (col, v) in text.iter_mut().zip([

@@ -95,10 +95,7 @@ pub fn discover(paths: &[PathBuf]) -> Result<Vec<(PathBuf, bool)>> {
 /// controller and target are unknown), or no camera frames.
 pub fn open_run(path: &Path) -> Result<Run> {
     let session = Session::open(path)?;
-    let bad = |reason: String| AnalyzeError::Session {
-        session: path.display().to_string(),
-        reason,
-    };
+    let bad = |reason: String| session.error(reason);
     let meta: SessionMetadata = match session.reader().session_metadata() {
         Some(m) => m?,
         None => {

@@ -40,11 +40,6 @@ pub struct Table {
     decimals: Vec<(String, usize)>,
 }
 
-/// A number kept only when finite.
-pub fn finite(v: f64) -> Option<f64> {
-    v.is_finite().then_some(v)
-}
-
 impl Table {
     /// An empty table.
     pub fn new() -> Self {

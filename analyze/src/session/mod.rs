@@ -7,7 +7,7 @@
 use std::path::Path;
 
 use ctr_formats::msgs::{CameraCalibration, CompressedImage, SessionEvent};
-use ctr_formats::{SessionReader, Stamped, topics};
+use ctr_formats::{RosMessage, SessionReader, Stamped, topics};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -106,9 +106,8 @@ impl Session {
     ///
     /// As [`Session::open`].
     pub fn from_reader(reader: SessionReader, name: &str) -> Result<Self> {
-        let events = if reader.info().channel(topics::SESSION_EVENT).is_some() {
-            let mut events: Vec<Event> = reader
-                .decoded::<SessionEvent>(topics::SESSION_EVENT)?
+        let mut events: Vec<Event> =
+            decoded_or_empty::<SessionEvent>(&reader, topics::SESSION_EVENT)?
                 .into_iter()
                 .map(|m| Event {
                     log_time_nanos: m.log_time_nanos,
@@ -116,16 +115,22 @@ impl Session {
                     detail: m.msg.detail,
                 })
                 .collect();
-            events.sort_by_key(|e| e.log_time_nanos);
-            events
-        } else {
-            Vec::new()
-        };
+        events.sort_by_key(|e| e.log_time_nanos);
         Ok(Self {
             reader,
             name: name.to_owned(),
             events,
         })
+    }
+
+    /// The messages of `topic` decoded as `M` in log-time order, none if the file has no such
+    /// topic.
+    ///
+    /// # Errors
+    ///
+    /// The reader's error if the topic has another type or does not decode.
+    pub fn decoded_or_empty<M: RosMessage>(&self, topic: &str) -> Result<Vec<Stamped<M>>> {
+        decoded_or_empty(&self.reader, topic)
     }
 
     /// The file's name as given.
@@ -184,10 +189,7 @@ impl Session {
     /// The reader's error if the topic does not decode.
     pub fn recorded_calibration(&self, camera: &str) -> Result<Option<RecordedCalibration>> {
         let topic = topics::camera_calibration_topic(camera);
-        if self.reader.info().channel(&topic).is_none() {
-            return Ok(None);
-        }
-        let msgs = self.reader.decoded::<CameraCalibration>(&topic)?;
+        let msgs = self.decoded_or_empty::<CameraCalibration>(&topic)?;
         Ok(msgs.into_iter().last().map(|m| RecordedCalibration {
             projection: Projection::from_row_major(&m.msg.projection),
             width: m.msg.width,
@@ -283,6 +285,15 @@ impl Session {
             frames: segment_frames(&segmenter, &frames, &base),
         })
     }
+}
+
+/// The messages of `topic` decoded as `M` in log-time order, none if `reader` has no such
+/// topic (see [`Session::decoded_or_empty`]).
+fn decoded_or_empty<M: RosMessage>(reader: &SessionReader, topic: &str) -> Result<Vec<Stamped<M>>> {
+    if reader.info().channel(topic).is_none() {
+        return Ok(Vec::new());
+    }
+    Ok(reader.decoded::<M>(topic)?)
 }
 
 /// Decodes and segments `frames` in parallel (rayon); a frame that does not decode gets

@@ -1,8 +1,9 @@
 //! One controller over a replay's waypoints (Algorithm 1 from the session's initial joint
 //! values): a step per waypoint with the target and the desired-shape point given, the step
 //! records, the `ControllerStep` messages, and the desired shape as a path at the session's
-//! desired-shape rate, before every camera frame and at the last waypoint. A step the controller refuses is recorded
-//! (status `error: …`, the robot stays where it is) and the replay goes on, as on the bench.
+//! desired-shape rate, before every camera frame and at the last waypoint. A step the
+//! controller refuses is recorded (status `error: …`, the robot stays where it is) and the
+//! replay goes on, as on the bench.
 
 use std::time::{Duration, Instant};
 
