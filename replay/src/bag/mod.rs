@@ -73,17 +73,10 @@ impl BagConfig {
         if let DesiredMode::Smoothed { bandwidth_mm } = self.desired {
             smoothing::KernelSmoother::new(bandwidth_mm)?;
         }
-        if let Some(d) = &self.decimation {
-            if !(d.spacing_min_mm.is_finite()
-                && d.spacing_max_mm.is_finite()
-                && d.spacing_min_mm > 0.0
-                && d.spacing_min_mm <= d.spacing_max_mm)
-            {
-                return bad(format!(
-                    "decimation spacing [{}, {}] mm must satisfy 0 < min <= max",
-                    d.spacing_min_mm, d.spacing_max_mm
-                ));
-            }
+        if let Some(m) = self.decimation.as_ref().and_then(|d| {
+            crate::paths::generate::spacing_range_error(d.spacing_min_mm, d.spacing_max_mm)
+        }) {
+            return bad(format!("decimation {m}"));
         }
         if self.input_options.phases.is_empty() {
             return bad("--phases: choose at least one phase".into());

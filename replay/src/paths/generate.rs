@@ -58,6 +58,13 @@ impl Default for PathSettings {
     }
 }
 
+/// Why a waypoint spacing range `[min_mm, max_mm]` is unusable (it must be finite with
+/// `0 < min <= max`), or `None`. The study's paths and the replayer's decimation share it.
+pub(crate) fn spacing_range_error(min_mm: f64, max_mm: f64) -> Option<String> {
+    let usable = min_mm.is_finite() && max_mm.is_finite() && min_mm > 0.0 && min_mm <= max_mm;
+    (!usable).then(|| format!("spacing [{min_mm}, {max_mm}] mm must satisfy 0 < min <= max"))
+}
+
 impl PathSettings {
     /// Check every field (the length of `q_init` is checked against the model when paths are
     /// generated).
@@ -82,15 +89,8 @@ impl PathSettings {
                 self.rho, self.rho_last
             ));
         }
-        if !(self.spacing_min_mm.is_finite()
-            && self.spacing_max_mm.is_finite()
-            && self.spacing_min_mm > 0.0
-            && self.spacing_min_mm <= self.spacing_max_mm)
-        {
-            return bad(format!(
-                "spacing [{}, {}] mm must satisfy 0 < min <= max",
-                self.spacing_min_mm, self.spacing_max_mm
-            ));
+        if let Some(m) = spacing_range_error(self.spacing_min_mm, self.spacing_max_mm) {
+            return bad(m);
         }
         if self.max_attempts == 0 {
             return bad("max_attempts must be at least 1".into());
