@@ -116,11 +116,23 @@ pub fn draw_legend<DB: DrawingBackend>(
 
 /// Writes "no data" in grey in the middle of `area`.
 pub fn draw_no_data<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>) -> DrawResult {
+    let grey = font(PANEL_TITLE_PX).color(&RGBColor(0x80, 0x80, 0x80));
+    draw_centred(area, "no data", grey, 0)
+}
+
+/// Draws `text` centred in `area`, its anchor `dy_px` below the middle.
+fn draw_centred<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    style: TextStyle<'_>,
+    dy_px: i32,
+) -> DrawResult {
     let (w, h) = area.dim_in_pixel();
-    let style = font(PANEL_TITLE_PX)
-        .color(&RGBColor(0x80, 0x80, 0x80))
-        .pos(Pos::new(HPos::Center, VPos::Center));
-    txt(area.draw(&Text::new("no data", (w as i32 / 2, h as i32 / 2), style)))
+    txt(area.draw(&Text::new(
+        text.to_owned(),
+        (w as i32 / 2, h as i32 / 2 + dy_px),
+        style.pos(Pos::new(HPos::Center, VPos::Center)),
+    )))
 }
 
 /// A 2D chart with `f64` axes.
@@ -230,12 +242,7 @@ pub fn title_and_legend_rows<DB: DrawingBackend>(
 ) -> DrawResult<DrawingArea<DB, Shift>> {
     // Drawn by hand: `DrawingArea::titled` leaves too little room above the glyphs.
     let (title_area, mut body) = root.split_vertically(TITLE_STRIP_PX);
-    let (width, height) = title_area.dim_in_pixel();
-    txt(title_area.draw(&Text::new(
-        title.to_owned(),
-        (width as i32 / 2, height as i32 / 2 + 4),
-        font(TITLE_PX).pos(Pos::new(HPos::Center, VPos::Center)),
-    )))?;
+    draw_centred(&title_area, title, font(TITLE_PX), 4)?;
     for row in rows {
         let (legend_area, rest) = body.split_vertically(LEGEND_STRIP_PX);
         draw_legend(&legend_area, row)?;
@@ -252,11 +259,6 @@ pub fn caption<DB: DrawingBackend>(
     strip_px: u32,
 ) -> DrawResult<DrawingArea<DB, Shift>> {
     let (caption_area, rest) = area.split_vertically(strip_px);
-    let (w, h) = caption_area.dim_in_pixel();
-    txt(caption_area.draw(&Text::new(
-        text.to_owned(),
-        (w as i32 / 2, h as i32 / 2 + 6),
-        font(PANEL_TITLE_PX).pos(Pos::new(HPos::Center, VPos::Center)),
-    )))?;
+    draw_centred(&caption_area, text, font(PANEL_TITLE_PX), 6)?;
     Ok(rest)
 }
