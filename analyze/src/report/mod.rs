@@ -134,21 +134,20 @@ pub fn open_runs(inputs: &[PathBuf], warnings: &mut Vec<String>) -> Result<Vec<R
     Ok(runs)
 }
 
-/// The recorded session among `runs` whose commands `run` executed.
-fn recorded_source<'a>(runs: &'a [Run], run: &Run) -> Option<&'a Run> {
+/// The first run of `kind` among `runs` that executed the same commands as `run`.
+fn same_commands<'a>(runs: &'a [Run], run: &Run, kind: RunKind) -> Option<&'a Run> {
     runs.iter()
-        .find(|r| r.kind == RunKind::Recorded && r.commands_id == run.commands_id)
+        .find(|r| r.kind == kind && r.commands_id == run.commands_id)
 }
 
-/// The run whose `/ctr/desired_shape` `runs[k]` is measured against.
+/// The run whose `/ctr/desired_shape` `runs[k]` is measured against: itself if a replay, else
+/// a replay of its commands, else itself.
 fn desired_source(runs: &[Run], k: usize) -> &Run {
     let run = &runs[k];
     if run.kind == RunKind::Replay {
         return run;
     }
-    runs.iter()
-        .find(|r| r.kind == RunKind::Replay && r.commands_id == run.commands_id)
-        .unwrap_or(run)
+    same_commands(runs, run, RunKind::Replay).unwrap_or(run)
 }
 
 /// `camera`'s calibration estimated from the calibration phase of the recorded session whose
@@ -159,7 +158,7 @@ fn estimate(
     camera: &str,
     config: &ReportConfig,
 ) -> Result<CalibrationUsed> {
-    let source = recorded_source(runs, run).ok_or_else(|| {
+    let source = same_commands(runs, run, RunKind::Recorded).ok_or_else(|| {
         run.session.error(format!(
             "estimating the calibration of {camera} needs the recorded session of its commands \
              (session id {}) among the inputs",
