@@ -249,12 +249,12 @@ pub fn measure_camera(
     let background = session.background(camera, &frames)?;
     let (width, height) = (background.width(), background.height());
     let segmenter = Segmenter::new(background, segment.clone())?;
-    let indexed: Vec<(usize, &'static str)> = frames
-        .iter()
+    // The frames of the measured phases (moved, not copied), with their index and phase.
+    let (indexed, measured): (Vec<(usize, &'static str)>, Vec<_>) = frames
+        .into_iter()
         .enumerate()
-        .filter_map(|(k, f)| phase_at(phases, f.log_time_nanos).map(|p| (k, p)))
-        .collect();
-    let measured: Vec<_> = indexed.iter().map(|&(k, _)| frames[k].clone()).collect();
+        .filter_map(|(k, f)| phase_at(phases, f.log_time_nanos).map(|p| ((k, p), f)))
+        .unzip();
     let base = calibration.projection.base_hint();
     let segmented = segment_frames(&segmenter, &measured, &base);
     let out = segmented

@@ -106,16 +106,15 @@ impl Session {
     ///
     /// As [`Session::open`].
     pub fn from_reader(reader: SessionReader, name: &str) -> Result<Self> {
-        let mut events: Vec<Event> =
-            decoded_or_empty::<SessionEvent>(&reader, topics::SESSION_EVENT)?
-                .into_iter()
-                .map(|m| Event {
-                    log_time_nanos: m.log_time_nanos,
-                    name: m.msg.event,
-                    detail: m.msg.detail,
-                })
-                .collect();
-        events.sort_by_key(|e| e.log_time_nanos);
+        // In log-time order, as the reader returns them.
+        let events: Vec<Event> = decoded_or_empty::<SessionEvent>(&reader, topics::SESSION_EVENT)?
+            .into_iter()
+            .map(|m| Event {
+                log_time_nanos: m.log_time_nanos,
+                name: m.msg.event,
+                detail: m.msg.detail,
+            })
+            .collect();
         Ok(Self {
             reader,
             name: name.to_owned(),
@@ -212,9 +211,7 @@ impl Session {
                 self.cameras().join(", ")
             )));
         }
-        let mut frames = self.reader.decoded::<CompressedImage>(&topic)?;
-        frames.sort_by_key(|f| f.log_time_nanos);
-        Ok(frames)
+        Ok(self.reader.decoded::<CompressedImage>(&topic)?)
     }
 
     /// The background of `camera`: the median of its frames logged before the `insertion`
