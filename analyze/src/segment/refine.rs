@@ -270,27 +270,43 @@ impl<'a> Prober<'a> {
 
     /// The distance (px) from `p` along the unit direction `d` to the tube's end: the first
     /// point past `p` where the profile falls below half the level inside (the median over
-    /// the `back` px before `p`), searched up to `reach` px. `None` if `p` does not lie in the
-    /// tube (inside level below `threshold`) or no end is found.
+    /// the `back` px before `p`), searched up to `reach` px. The profile is the mean of
+    /// parallel ones 1 px apart across the tube, out to half a pixel inside its `half_width`: a
+    /// line along the centre alone may run in a highlight that differs from the background
+    /// mostly in colour, which JPEG's halved chroma resolution smears past the end. `None`
+    /// if `p` does not lie in the tube (inside level below `threshold`) or no end is found.
     pub fn end_along(
         &mut self,
         p: Point,
         d: Point,
-        back: f64,
-        reach: f64,
+        (back, reach): (f64, f64),
+        half_width: f64,
         threshold: f64,
     ) -> Option<f64> {
         let dt = self.dt;
         let nb = (back / dt).ceil() as usize;
         let count = nb + (reach / dt).ceil() as usize + 1;
-        profile(
-            &mut self.diff,
-            p,
-            d,
-            (-(nb as f64) * dt, dt),
-            count,
-            &mut self.values,
-        );
+        let t0 = -(nb as f64) * dt;
+        profile(&mut self.diff, p, d, (t0, dt), count, &mut self.values);
+        let lines = (half_width - 0.5).floor().max(0.0) as usize;
+        if lines > 0 {
+            let n = [-d[1], d[0]];
+            let mut side = Vec::with_capacity(count);
+            for k in 1..=lines {
+                for s in [-1.0, 1.0] {
+                    let o = s * k as f64;
+                    let q = [p[0] + o * n[0], p[1] + o * n[1]];
+                    profile(&mut self.diff, q, d, (t0, dt), count, &mut side);
+                    for (v, w) in self.values.iter_mut().zip(&side) {
+                        *v += w;
+                    }
+                }
+            }
+            let m = (2 * lines + 1) as f64;
+            for v in &mut self.values {
+                *v /= m;
+            }
+        }
         let v = &self.values;
         let mut inside = v[..=nb].to_vec();
         inside.sort_by(f64::total_cmp);

@@ -95,7 +95,13 @@ pub(crate) fn trace(
     // The tip: where the profile along the end tangent falls to half the inside level.
     if let Some((end, dir)) = end_direction(&line, (2.0 * tip_width).max(6.0)) {
         let back = tip_width.max(3.0);
-        if let Some(t) = prober.end_along(end, dir, back, tip_width + 4.0, threshold) {
+        if let Some(t) = prober.end_along(
+            end,
+            dir,
+            (back, tip_width + 4.0),
+            0.5 * tip_width,
+            threshold,
+        ) {
             if t > 0.0 {
                 line.push([end[0] + t * dir[0], end[1] + t * dir[1]]);
             }
