@@ -73,6 +73,9 @@ pub enum AnalyzeError {
     /// Reading the session file failed.
     #[error(transparent)]
     Formats(#[from] ctr_formats::FormatsError),
+    /// A table file could not be written.
+    #[error(transparent)]
+    Table(#[from] ctr_tables::TableError),
 }
 
 fn camera_suffix(camera: &Option<String>) -> String {

@@ -6,8 +6,8 @@
 use nalgebra::Vector3;
 
 use crate::camera::CameraModel;
-use crate::rng::Rng;
 use crate::scene::STRAIGHT_SECTION_MM;
+use ctr_rng::Rng;
 
 /// Half the width of the insertion guide block (mm); the block is square across z.
 pub const GUIDE_BLOCK_HALF_WIDTH_MM: f64 = 7.0;

@@ -26,10 +26,10 @@ use crate::operator::{Operator, STYLUS_FRAME};
 pub use crate::outputs::{FrameRequest, Output, Tick};
 use crate::outputs::{backbone_path, desired_path, failed_step_message, joint_state, step_message};
 use crate::render::{Camera, RenderSettings};
-use crate::rng::Rng;
 use crate::scenario::{Scenario, bad};
 use crate::scene::{BACKBONE_SPACING_MM, Backbone, Scene};
 use crate::timeline::{Timeline, ms};
+use ctr_rng::Rng;
 
 /// Nanoseconds per millisecond (one tick).
 const NANOS_PER_MS: u64 = 1_000_000;

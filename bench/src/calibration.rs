@@ -7,8 +7,8 @@ use ctr_robot::{JointLimits, Model};
 use nalgebra::{Matrix3, Vector3};
 
 use crate::error::{BenchError, Result};
-use crate::rng::Rng;
 use crate::scenario::CalibrationConfig;
+use ctr_rng::Rng;
 
 /// Candidate configurations drawn.
 const CANDIDATES: usize = 400;

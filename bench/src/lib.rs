@@ -55,7 +55,6 @@ pub mod operator;
 pub mod outputs;
 mod raster;
 pub mod render;
-pub mod rng;
 pub mod scenario;
 pub mod scene;
 pub mod timeline;

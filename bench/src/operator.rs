@@ -11,9 +11,9 @@ use ctr_formats::msgs::{Header, OmniState, Point, Pose, Vector3 as MsgVector3};
 use nalgebra::Vector3;
 
 use crate::msgs::M_PER_MM;
-use crate::rng::Rng;
 use crate::scenario::{OperatorConfig, Scenario, StylusConfig};
 use crate::timeline::Timeline;
+use ctr_rng::Rng;
 
 /// The stylus frame's name.
 pub const STYLUS_FRAME: &str = "stylus";

@@ -13,9 +13,9 @@ use crate::background::render_background;
 use crate::camera::CameraModel;
 use crate::error::{BenchError, Result};
 use crate::raster::{Coverage, pieces, rasterize};
-use crate::rng::Rng;
 use crate::scenario::CameraConfig;
 use crate::scene::Scene;
+use ctr_rng::Rng;
 
 /// Length of the pixel-noise table (bytes); not a multiple of common image widths, so the
 /// pattern does not line up from row to row.
@@ -161,9 +161,7 @@ impl Camera {
         projection: &[f64; 12],
     ) -> Result<Self> {
         let model = CameraModel::from_projection(name, width, height, projection)?;
-        let seed = name.bytes().fold(0xCBF2_9CE4_8422_2325u64, |h, b| {
-            (h ^ u64::from(b)).wrapping_mul(0x100_0000_01B3)
-        });
+        let seed = ctr_rng::fnv1a64(name.as_bytes());
         Ok(Self::new(
             model,
             RenderSettings {

@@ -1,6 +1,7 @@
 //! The figures' look: font sizes, the strips above the plots, and how each controller is drawn
 //! (colour, marker, order).
 
+use ctr_robot::ControllerKind;
 use plotters::prelude::*;
 
 /// Figure title font size (px), readable with the PNG shown at half size.
@@ -19,22 +20,20 @@ pub const TITLE_STRIP_PX: u32 = 64;
 /// Height of one legend row under the title (px).
 pub const LEGEND_STRIP_PX: u32 = 56;
 
-/// Plot order of the controllers (as in the paper's Table II); unknown keys come after these.
-pub const CONTROLLER_ORDER: [&str; 3] = ["qp-shape", "qp-tip", "dls"];
-
 /// The embedded `sans-serif` font at `size_px`, black.
 pub fn font(size_px: u32) -> TextStyle<'static> {
     ("sans-serif", size_px).into_font().color(&BLACK)
 }
 
-/// The colour of a controller in every plot: `qp-shape` mint/teal, `qp-tip` orange, `dls`
-/// purple (the paper's Fig. 9), anything else grey.
+/// The colour of a controller key in every plot: [`ControllerKind::color_rgb`] (QP shape
+/// mint/teal, QP tip orange, DLS purple, after the paper's Fig. 9), an unknown key grey.
 pub fn controller_color(controller: &str) -> RGBColor {
-    match controller {
-        "qp-shape" => RGBColor(0x1b, 0x9e, 0x77),
-        "qp-tip" => RGBColor(0xe6, 0x7e, 0x00),
-        "dls" => RGBColor(0x75, 0x54, 0xb3),
-        _ => RGBColor(0x60, 0x60, 0x60),
+    match ControllerKind::from_key(controller) {
+        Some(kind) => {
+            let [r, g, b] = kind.color_rgb();
+            RGBColor(r, g, b)
+        }
+        None => RGBColor(0x60, 0x60, 0x60),
     }
 }
 
@@ -60,17 +59,17 @@ pub enum Marker {
     Square,
 }
 
-/// The marker of a controller: `qp-shape` circles, `qp-tip` triangles, others squares.
+/// The marker of a controller key: QP shape circles, QP tip triangles, others squares.
 pub fn controller_marker(controller: &str) -> Marker {
-    match controller {
-        "qp-shape" => Marker::Circle,
-        "qp-tip" => Marker::Triangle,
-        _ => Marker::Square,
+    match ControllerKind::from_key(controller) {
+        Some(ControllerKind::QpShape) => Marker::Circle,
+        Some(ControllerKind::QpTip) => Marker::Triangle,
+        Some(ControllerKind::Dls) | None => Marker::Square,
     }
 }
 
-/// The distinct controllers in `keys`, in plot order ([`CONTROLLER_ORDER`], then unknown keys
-/// alphabetically).
+/// The distinct controllers in `keys`, in plot order ([`ControllerKind::ALL`], then unknown
+/// keys alphabetically).
 pub fn ordered_controllers<'a>(keys: impl Iterator<Item = &'a str>) -> Vec<String> {
     let mut present: Vec<String> = Vec::new();
     for key in keys {
@@ -78,15 +77,7 @@ pub fn ordered_controllers<'a>(keys: impl Iterator<Item = &'a str>) -> Vec<Strin
             present.push(key.to_owned());
         }
     }
-    present.sort_by_key(|k| {
-        (
-            CONTROLLER_ORDER
-                .iter()
-                .position(|c| c == k)
-                .unwrap_or(CONTROLLER_ORDER.len()),
-            k.clone(),
-        )
-    });
+    present.sort_by_key(|k| (ControllerKind::order_of(k), k.clone()));
     present
 }
 

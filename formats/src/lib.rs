@@ -9,6 +9,8 @@
 //! - [`cdr`]: CDR encoding and decoding of the structs;
 //! - [`dynamic`]: a decoder driven by `.msg` text, for any `ros2msg` channel;
 //! - [`topics`]: the topic table (topic, type, rate, frame, meaning);
+//! - [`events`]: the session events and the phases they start;
+//! - [`projection`]: the pinhole projection of a camera calibration (robot frame to pixels);
 //! - [`mod@write`], [`read`], [`mod@recover`]: writing, reading and repairing session files;
 //! - [`metadata`]: the `session` and `recording_stats` metadata records.
 //!
@@ -38,8 +40,10 @@
 pub mod cdr;
 pub mod dynamic;
 pub mod error;
+pub mod events;
 pub mod metadata;
 pub mod msgs;
+pub mod projection;
 pub mod read;
 pub mod recover;
 pub mod schema;
@@ -48,6 +52,7 @@ pub mod write;
 
 pub use cdr::{decode, encode, encode_into};
 pub use error::{FormatsError, Result, error_chain};
+pub use events::{EventKind, Phase};
 pub use metadata::{
     CLOCK_SIMULATED, CLOCK_WALL, RECORDING_STATS, RecordingStats, SESSION_METADATA,
     SessionMetadata, TopicCounts,

@@ -22,7 +22,6 @@ pub mod error;
 pub mod fk;
 pub mod joints_csv;
 pub mod paths;
-pub mod rng;
 pub mod study;
 
 pub use error::{ReplayError, Result};

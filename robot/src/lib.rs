@@ -1,6 +1,7 @@
 //! `ctr-robot`: concentric tube robots — tube sets and their files, the torsionally compliant
 //! kinematics (Xu et al., RA-L 2024, eq. 1-2, with `shared/reference/conventions.md`), tip and
-//! backbone Jacobians, joint limits, and the controllers (DLS, QP shape and tip, Algorithm 1).
+//! backbone Jacobians, joint limits, the controllers (DLS, QP shape and tip, Algorithm 1) with
+//! their keys, names and colours ([`ControllerKind`]), and the shape error reduction ratio.
 //!
 //! ```
 //! use ctr_robot::{JointLimits, Model, TubeSet};
@@ -21,6 +22,7 @@ pub mod error;
 pub mod kinematics;
 pub mod lie;
 pub mod limits;
+pub mod reduction;
 pub mod scalar;
 pub mod toml_errors;
 pub mod tube_set;
@@ -32,4 +34,5 @@ pub use kinematics::{
     Torsion,
 };
 pub use limits::JointLimits;
+pub use reduction::reduction_pct;
 pub use tube_set::{Tube, TubeSet};

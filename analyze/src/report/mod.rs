@@ -16,7 +16,6 @@ pub mod model;
 pub mod output;
 pub mod plots;
 pub mod runs;
-pub mod table;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

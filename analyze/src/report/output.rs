@@ -10,9 +10,9 @@ use serde_json::json;
 
 use super::build::{Built, ReductionRow};
 use super::plots;
-use super::table::Table;
 use super::{MeasuredRun, ReportConfig};
 use crate::error::{AnalyzeError, Result};
+use ctr_tables::Table;
 
 /// The display name of a controller key.
 pub fn display_name(controller: &str) -> &str {

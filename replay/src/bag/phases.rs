@@ -9,7 +9,7 @@
 use nalgebra::Vector3;
 
 use crate::paths::PathSettings;
-use crate::rng::Rng;
+use ctr_rng::Rng;
 
 /// Each phase event and the phase it starts.
 pub const PHASE_EVENTS: [(&str, &str); 7] = [

@@ -17,7 +17,7 @@ use rayon::prelude::*;
 use super::input::{FrameTime, Session};
 use super::run::{ControllerRun, Waypoint};
 use crate::error::Result;
-use crate::rng::Rng;
+use ctr_rng::Rng;
 
 /// Without camera frames, a backbone is published every this many waypoints (and at the last).
 pub const BACKBONE_EVERY_WAYPOINTS: usize = 10;

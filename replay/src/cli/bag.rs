@@ -157,8 +157,8 @@ impl TryFrom<&BagArgs> for BagConfig {
                     .with_context(|| format!("--controllers {c}"))
             })
             .collect::<anyhow::Result<Vec<_>>>()?;
-        // qp-shape first, as the paper compares it against DLS.
-        controllers.sort_by_key(|k| std::cmp::Reverse(*k));
+        // In display order (qp-shape first), as the paper compares it against DLS.
+        controllers.sort();
         controllers.dedup();
         let phases = a
             .phases

@@ -128,7 +128,9 @@ impl TryFrom<&PathsArgs> for StudyConfig {
         } else {
             settings.qp.shape_points = shape_points(&args.m, n)?;
             let mut kinds = kinds;
-            kinds.sort();
+            // The study runs (and its waypoint and path tables list) DLS first, then QP tip,
+            // then QP shape: the reverse of the display order, as since its first version.
+            kinds.sort_by_key(|k| std::cmp::Reverse(*k));
             kinds.dedup();
             kinds
                 .into_iter()

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use super::spline::{SmoothingSpline, distance};
 use super::workspace::Workspace;
 use crate::error::{ReplayError, Result};
-use crate::rng::Rng;
+use ctr_rng::Rng;
 
 /// Largest distance between the spline samples checked against the workspace (mm).
 pub const CONTAINMENT_SPACING_MM: f64 = 0.25;

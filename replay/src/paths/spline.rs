@@ -402,7 +402,7 @@ impl Band {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::Rng;
+    use ctr_rng::Rng;
 
     fn random_points(n: usize, seed: u64) -> Vec<[f64; 3]> {
         let mut rng = Rng::new(seed, 0);

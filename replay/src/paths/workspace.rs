@@ -28,7 +28,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ReplayError, Result};
-use crate::rng::Rng;
+use ctr_rng::Rng;
 
 /// Version of the workspace computation and cache format; part of the fingerprint, so a change
 /// of method invalidates old cache files.
@@ -187,22 +187,22 @@ impl Workspace {
         limits: &JointLimits,
         settings: &WorkspaceSettings,
     ) -> u64 {
-        let mut h = Fnv1a::new();
-        h.write(FORMAT_VERSION.as_bytes());
-        h.write(tube_set.to_toml().as_bytes());
-        h.write(&(limits.tube_lengths_mm.len() as u64).to_le_bytes());
+        let mut h = ctr_rng::Fnv1a::new();
+        h.write_field(FORMAT_VERSION.as_bytes());
+        h.write_field(tube_set.to_toml().as_bytes());
+        h.write_field(&(limits.tube_lengths_mm.len() as u64).to_le_bytes());
         for l in &limits.tube_lengths_mm {
-            h.write(&l.to_bits().to_le_bytes());
+            h.write_field(&l.to_bits().to_le_bytes());
         }
-        h.write(&limits.min_gap_mm.to_bits().to_le_bytes());
-        h.write(
+        h.write_field(&limits.min_gap_mm.to_bits().to_le_bytes());
+        h.write_field(
             serde_json::to_string(&KinematicsSettings::default())
                 .unwrap_or_default()
                 .as_bytes(),
         );
-        h.write(&(settings.samples as u64).to_le_bytes());
-        h.write(&settings.bin_mm.to_bits().to_le_bytes());
-        h.write(&settings.seed.to_le_bytes());
+        h.write_field(&(settings.samples as u64).to_le_bytes());
+        h.write_field(&settings.bin_mm.to_bits().to_le_bytes());
+        h.write_field(&settings.seed.to_le_bytes());
         h.finish()
     }
 
@@ -303,39 +303,6 @@ pub fn default_cache_dir() -> Option<PathBuf> {
     let home = std::env::var_os("HOME").map(PathBuf::from);
     home.filter(|h| !h.as_os_str().is_empty())
         .map(|h| h.join(".cache").join("ctr-toolchain"))
-}
-
-/// FNV-1a, 64 bits.
-struct Fnv1a(u64);
-
-impl Fnv1a {
-    fn new() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 ^= u64::from(b);
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-        // Separate consecutive fields, so ("ab", "c") and ("a", "bc") differ.
-        self.0 ^= 0xff;
-        self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-
-    fn finish(&self) -> u64 {
-        self.0
-    }
-}
-
-/// FNV-1a 64 of `bytes`.
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
 }
 
 /// The limits must match the tube set and leave feasible lengths: `L_i ≥ (n − i) eps`.
@@ -513,13 +480,6 @@ mod tests {
         let t = TubeSet::builtin(name).unwrap();
         let l = JointLimits::new(&t);
         (t, l)
-    }
-
-    #[test]
-    fn fnv1a_reference_values() {
-        assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
-        assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
-        assert_eq!(fnv1a64(b"foobar"), 0x8594_4171_f739_67e8);
     }
 
     #[test]

@@ -16,33 +16,84 @@ use crate::error::{Result, RobotError};
 use crate::kinematics::{BackbonePoint, Model};
 use crate::limits::JointLimits;
 
-/// Which controller drives the robot.
+/// Which controller drives the robot. The variants are declared in the order every table,
+/// plot and command line shows them (Table II's: QP shape, QP tip, DLS), so the derived
+/// `Ord` is that order too.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ControllerKind {
-    /// The DLS tip controller (eq. 18).
-    Dls,
-    /// The QP controller without the shape term (`c2 = 0`).
-    QpTip,
     /// The QP shape controller.
     QpShape,
+    /// The QP controller without the shape term (`c2 = 0`).
+    QpTip,
+    /// The DLS tip controller (eq. 18).
+    Dls,
 }
 
 impl ControllerKind {
-    /// All three, in the order the study reports them.
+    /// All three, in the order tables and plots show them (Table II's rows).
     pub const ALL: [ControllerKind; 3] = [
-        ControllerKind::Dls,
-        ControllerKind::QpTip,
         ControllerKind::QpShape,
+        ControllerKind::QpTip,
+        ControllerKind::Dls,
     ];
 
-    /// The key used in files and on the command line: `dls`, `qp-tip`, `qp-shape`.
-    pub fn key(self) -> &'static str {
+    /// The key used in files and on the command line: `qp-shape`, `qp-tip`, `dls`.
+    pub const fn key(self) -> &'static str {
         match self {
-            ControllerKind::Dls => "dls",
-            ControllerKind::QpTip => "qp-tip",
             ControllerKind::QpShape => "qp-shape",
+            ControllerKind::QpTip => "qp-tip",
+            ControllerKind::Dls => "dls",
         }
+    }
+
+    /// The name tables and figures show, as in the paper's Table II: `QP Shape`, `QP Tip`,
+    /// `DLS Tip`.
+    pub const fn display_name(self) -> &'static str {
+        match self {
+            ControllerKind::QpShape => "QP Shape",
+            ControllerKind::QpTip => "QP Tip",
+            ControllerKind::Dls => "DLS Tip",
+        }
+    }
+
+    /// The colour of the controller in every plot (sRGB), after the paper's Fig. 9: QP shape
+    /// mint/teal, QP tip orange, DLS purple.
+    pub const fn color_rgb(self) -> [u8; 3] {
+        match self {
+            ControllerKind::QpShape => [0x1b, 0x9e, 0x77],
+            ControllerKind::QpTip => [0xe6, 0x7e, 0x00],
+            ControllerKind::Dls => [0x75, 0x54, 0xb3],
+        }
+    }
+
+    /// The controller whose key is `key`, if any (keys read from files may be of controllers
+    /// this build does not know).
+    pub fn from_key(key: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.key() == key)
+    }
+
+    /// The display name of a controller key; an unknown key as it is.
+    pub fn display_name_of(key: &str) -> &str {
+        match Self::from_key(key) {
+            Some(kind) => kind.display_name(),
+            None => key,
+        }
+    }
+
+    /// The sort position of a controller key in tables and plots: [`ControllerKind::ALL`]'s
+    /// order, unknown keys after them (sort those by the key itself).
+    pub fn order_of(key: &str) -> usize {
+        Self::ALL
+            .iter()
+            .position(|k| k.key() == key)
+            .unwrap_or(Self::ALL.len())
+    }
+}
+
+impl std::fmt::Display for ControllerKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.key())
     }
 }
 
@@ -50,14 +101,11 @@ impl std::str::FromStr for ControllerKind {
     type Err = RobotError;
 
     fn from_str(s: &str) -> Result<Self> {
-        ControllerKind::ALL
-            .into_iter()
-            .find(|k| k.key() == s)
-            .ok_or_else(|| {
-                RobotError::BadRequest(format!(
-                    "unknown controller `{s}`: expected dls, qp-tip or qp-shape"
-                ))
-            })
+        Self::from_key(s).ok_or_else(|| {
+            RobotError::BadRequest(format!(
+                "unknown controller `{s}`: expected qp-shape, qp-tip or dls"
+            ))
+        })
     }
 }
 

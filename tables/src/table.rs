@@ -1,22 +1,32 @@
-//! A small column table ([`Table`]) that the report writes three ways from the same columns:
-//! Parquet and CSV (through polars) and a Markdown table (for `report.md` and `index.html`).
+//! A small column table ([`Table`]) written three ways from the same columns: Parquet and CSV
+//! (through polars) and a Markdown table (for `summary.md`, `report.md` and `index.html`).
 //! Missing numbers are nulls in Parquet, empty in CSV and `–` in Markdown.
 
 use std::path::{Path, PathBuf};
 
 use polars::prelude::{Column, CsvWriter, DataFrame, ParquetWriter, SerWriter};
 
-use crate::error::{AnalyzeError, Result};
+/// A table file that could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {reason}", path.display())]
+pub struct TableError {
+    /// The file.
+    pub path: PathBuf,
+    /// Why (the file system's or polars' message).
+    pub reason: String,
+}
 
 /// One column's values.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Values {
     /// Text.
     Str(Vec<String>),
-    /// Numbers; `None` (or a non-finite value) is missing.
+    /// Numbers; `None` is missing.
     F64(Vec<Option<f64>>),
     /// Counts.
     U64(Vec<u64>),
+    /// Indices and small counts (32 bits in Parquet).
+    U32(Vec<u32>),
     /// Flags.
     Bool(Vec<bool>),
 }
@@ -27,6 +37,7 @@ impl Values {
             Self::Str(v) => v.len(),
             Self::F64(v) => v.len(),
             Self::U64(v) => v.len(),
+            Self::U32(v) => v.len(),
             Self::Bool(v) => v.len(),
         }
     }
@@ -78,6 +89,23 @@ impl Table {
         t
     }
 
+    /// Adds a number column as given: a non-finite value stays as it is (NaN in Parquet and
+    /// CSV) and only `None` is missing.
+    #[must_use]
+    pub fn f64_exact(mut self, name: &str, values: impl IntoIterator<Item = Option<f64>>) -> Self {
+        self.columns
+            .push((name.into(), Values::F64(values.into_iter().collect())));
+        self
+    }
+
+    /// Adds an index column (32 bits).
+    #[must_use]
+    pub fn u32(mut self, name: &str, values: impl IntoIterator<Item = u32>) -> Self {
+        self.columns
+            .push((name.into(), Values::U32(values.into_iter().collect())));
+        self
+    }
+
     /// Adds a count column.
     #[must_use]
     pub fn u64(mut self, name: &str, values: impl IntoIterator<Item = u64>) -> Self {
@@ -119,6 +147,7 @@ impl Table {
                 None => "–".into(),
             },
             Values::U64(v) => v.get(row)?.to_string(),
+            Values::U32(v) => v.get(row)?.to_string(),
             Values::Bool(v) => if *v.get(row)? { "yes" } else { "no" }.into(),
         })
     }
@@ -132,6 +161,7 @@ impl Table {
                 Values::Str(v) => Column::new(name.as_str().into(), v),
                 Values::F64(v) => Column::new(name.as_str().into(), v),
                 Values::U64(v) => Column::new(name.as_str().into(), v),
+                Values::U32(v) => Column::new(name.as_str().into(), v),
                 Values::Bool(v) => Column::new(name.as_str().into(), v),
             })
             .collect();
@@ -142,11 +172,11 @@ impl Table {
     ///
     /// # Errors
     ///
-    /// [`AnalyzeError::Output`] naming the file that could not be written.
-    pub fn write(&self, dir: &Path, stem: &str) -> Result<Vec<PathBuf>> {
+    /// [`TableError`] naming the file that could not be written.
+    pub fn write(&self, dir: &Path, stem: &str) -> Result<Vec<PathBuf>, TableError> {
         let parquet = dir.join(format!("{stem}.parquet"));
         let csv = dir.join(format!("{stem}.csv"));
-        let out = |path: &Path, e: &dyn std::fmt::Display| AnalyzeError::Output {
+        let out = |path: &Path, e: &dyn std::fmt::Display| TableError {
             path: path.to_path_buf(),
             reason: e.to_string(),
         };
@@ -170,7 +200,7 @@ impl Table {
         for (_, v) in &self.columns {
             s.push_str(match v {
                 Values::Str(_) | Values::Bool(_) => "---|",
-                Values::F64(_) | Values::U64(_) => "---:|",
+                Values::F64(_) | Values::U64(_) | Values::U32(_) => "---:|",
             });
         }
         s.push('\n');

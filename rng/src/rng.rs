@@ -1,10 +1,10 @@
 //! A small seeded pseudo-random generator, xoshiro256++ (Blackman & Vigna) seeded through
 //! splitmix64, with independent streams so that parallel work (one stream per path, per
 //! workspace chunk, per camera frame) is reproducible whatever the thread count. No external
-//! crate. Same API as `ctr_replay::rng`, plus [`Rng::normal`] (standard Gaussian).
+//! crate.
 //!
 //! ```
-//! use ctr_bench::rng::Rng;
+//! use ctr_rng::Rng;
 //! let mut a = Rng::new(42, 7);
 //! let mut b = Rng::new(42, 7);
 //! assert_eq!(a.next_u64(), b.next_u64());
