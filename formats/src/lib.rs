@@ -12,7 +12,8 @@
 //! - [`events`]: the session events and the phases they start;
 //! - [`projection`]: the pinhole projection of a camera calibration (robot frame to pixels);
 //! - [`mod@write`], [`read`], [`mod@recover`]: writing, reading and repairing session files;
-//! - [`metadata`]: the `session` and `recording_stats` metadata records.
+//! - [`metadata`]: the `session` and `recording_stats` metadata records;
+//! - [`warnings`]: what a stage read around instead of failing, for the binaries and reports.
 //!
 //! ```
 //! use std::io::Cursor;
@@ -48,6 +49,7 @@ pub mod read;
 pub mod recover;
 pub mod schema;
 pub mod topics;
+pub mod warnings;
 pub mod write;
 
 pub use cdr::{decode, encode, encode_into};
@@ -64,4 +66,5 @@ pub use read::{
 };
 pub use recover::{RecoverReport, recover};
 pub use schema::schema_text;
+pub use warnings::{Warning, Warnings};
 pub use write::{ChannelId, ChunkCompression, SessionWriter, WriteSettings, WriteSummary};
