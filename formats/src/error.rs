@@ -1,5 +1,5 @@
 //! `FormatsError`: the one error type of the crate. Every message names the file, topic,
-//! type or field it is about.
+//! type or field it is about; a variant that wraps a cause does not print it (`{:#}` does).
 
 use std::path::PathBuf;
 
@@ -7,8 +7,9 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum FormatsError {
-    /// Reading or writing a file failed.
-    #[error("{}: {source}", path.display())]
+    /// Reading or writing a file failed (the message names the file; the cause is the
+    /// source).
+    #[error("{}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
@@ -17,7 +18,7 @@ pub enum FormatsError {
         source: std::io::Error,
     },
     /// The MCAP library reported an error.
-    #[error("{context}: {source}")]
+    #[error("{context}")]
     Mcap {
         /// What was being done, with the file or topic where known.
         context: String,
@@ -99,6 +100,16 @@ pub enum FormatsError {
         /// What is wrong.
         reason: String,
     },
+    /// A recorded scenario (the `session` record's TOML text) cannot be read.
+    #[error("scenario {origin}: {field}: {reason}")]
+    BadScenario {
+        /// The file or name the scenario came from.
+        origin: String,
+        /// The key path of the offending key (`file` for a TOML syntax error).
+        field: String,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// The file is not MCAP at all (or too short to tell).
     #[error("{file} is not an MCAP file: {reason}")]
     NotMcap {
@@ -108,10 +119,10 @@ pub enum FormatsError {
         reason: String,
     },
     /// A setting is out of range.
-    #[error("setting {field}: {reason}")]
-    InvalidSettings {
+    #[error("setting {setting}: {reason}")]
+    BadSetting {
         /// The setting.
-        field: String,
+        setting: String,
         /// Why.
         reason: String,
     },
@@ -157,17 +168,16 @@ impl FormatsError {
     }
 }
 
-/// An error and its causes as one line, `outer: cause: cause`, skipping a cause whose text the
-/// line already holds (several errors here print their cause in their own message too).
+/// An error and its causes as one line, `outer: cause: cause` (what anyhow's `{:#}` prints),
+/// for a library that keeps an error as text (a warning about a file it skipped). Every error
+/// of the toolchain leaves its cause to `source()` instead of printing it, so each cause shows
+/// once.
 pub fn error_chain(err: &(dyn std::error::Error + 'static)) -> String {
     let mut line = err.to_string();
     let mut cause = err.source();
     while let Some(c) = cause {
-        let text = c.to_string();
-        if !line.contains(&text) {
-            line.push_str(": ");
-            line.push_str(&text);
-        }
+        line.push_str(": ");
+        line.push_str(&c.to_string());
         cause = c.source();
     }
     line
@@ -184,5 +194,7 @@ mod chain_tests {
         let line = error_chain(&err);
         assert_eq!(line.matches("no such file").count(), 1, "{line}");
         assert!(line.contains("/x/y.mcap"), "{line}");
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        assert_eq!(FormatsError::io("/x/y.mcap", io).to_string(), "/x/y.mcap");
     }
 }

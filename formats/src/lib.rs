@@ -13,6 +13,8 @@
 //! - [`projection`]: the pinhole projection of a camera calibration (robot frame to pixels);
 //! - [`mod@write`], [`read`], [`mod@recover`]: writing, reading and repairing session files;
 //! - [`metadata`]: the `session` and `recording_stats` metadata records;
+//! - [`scenario`]: the recorded bench scenario (the `session` record's TOML text) as a
+//!   lenient typed view, and the stylus-to-tip mapping;
 //! - [`warnings`]: what a stage read around instead of failing, for the binaries and reports.
 //!
 //! ```
@@ -47,6 +49,7 @@ pub mod msgs;
 pub mod projection;
 pub mod read;
 pub mod recover;
+pub mod scenario;
 pub mod schema;
 pub mod topics;
 pub mod warnings;
@@ -65,6 +68,7 @@ pub use read::{
     Truncation,
 };
 pub use recover::{RecoverReport, recover};
+pub use scenario::{RecordedScenario, StylusMapping};
 pub use schema::schema_text;
 pub use warnings::{Warning, Warnings};
 pub use write::{ChannelId, ChunkCompression, SessionWriter, WriteSettings, WriteSummary};

@@ -1,13 +1,10 @@
 //! CDR round trips of every message struct, the dynamic decoder (driven by the embedded schema
 //! text) checked field by field against the structs, the byte layout ROS 2 expects, and
 //! corrupt CDR giving errors, not panics.
-#![allow(clippy::unwrap_used)]
-
-mod common;
 
 use std::fmt::Debug;
 
-use common::{SampleVisitor, sample_count, visit_all};
+use crate::common::{SampleVisitor, sample_count, visit_all};
 use ctr_formats::cdr::{decode, encode, encode_into};
 use ctr_formats::dynamic::{MsgSchema, Value};
 use ctr_formats::msgs::*;

@@ -1,13 +1,10 @@
 //! Corrupted files: bytes flipped anywhere (a seeded sweep and proptest) never panic the
 //! reader or `recover`; a chunk with a bad CRC is reported and skipped by the scan, and is an
 //! error naming its offset when read through the summary.
-#![allow(clippy::unwrap_used)]
-
-mod common;
 
 use std::path::Path;
 
-use common::files::*;
+use crate::common::files::*;
 use ctr_formats::msgs::*;
 use ctr_formats::*;
 use proptest::prelude::*;

@@ -1,7 +1,6 @@
 //! The `.msg` parser and dynamic decoder on hand-written schemas: every primitive, constants,
 //! default values, comments, bounded and fixed arrays, type-name resolution, and the errors
 //! for schemas that cannot be used.
-#![allow(clippy::unwrap_used)]
 
 use ctr_formats::dynamic::{ArrayKind, BaseType, MsgSchema, Value};
 

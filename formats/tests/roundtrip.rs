@@ -1,15 +1,12 @@
 //! Writer to reader round trips in memory and on disk: every message type, per-channel
 //! sequences, log-time merging across topics, metadata and attachments, type checks and the
 //! errors that name topics and files.
-#![allow(clippy::unwrap_used)]
-
-mod common;
 
 use std::collections::BTreeMap;
 use std::fmt::Debug;
 use std::io::Cursor;
 
-use common::{SampleVisitor, sample_count, visit_all};
+use crate::common::{SampleVisitor, sample_count, visit_all};
 use ctr_formats::msgs::*;
 use ctr_formats::*;
 use serde::Serialize;

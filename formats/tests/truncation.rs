@@ -1,15 +1,12 @@
 //! Truncated and corrupted files: the reader never panics, reports what is missing, and
 //! `recover` writes a complete file holding a per-channel prefix of the original messages
 //! (sequences contiguous from 0) with at least every message of the chunks that were complete.
-#![allow(clippy::unwrap_used)]
-
-mod common;
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::Path;
 
-use common::files::*;
+use crate::common::files::*;
 use ctr_formats::msgs::*;
 use ctr_formats::*;
 

@@ -1,4 +1,5 @@
-//! The error type of `ctr-robot`: bad input (files, joint values, requests).
+//! The error type of `ctr-robot`: bad input (files, joint values, settings, requests). A
+//! variant that wraps a cause does not print it.
 //!
 //! Non-convergence is not an error: solvers report it as a status in their result.
 
@@ -23,6 +24,7 @@ pub enum RobotError {
         /// The file.
         path: PathBuf,
         /// The underlying I/O error.
+        #[source]
         source: std::io::Error,
     },
     /// A joint vector that the model cannot evaluate (wrong length, not finite, tubes out of order).
@@ -39,7 +41,17 @@ pub enum RobotError {
         /// Which limit is violated, with the values.
         reason: String,
     },
-    /// A request that makes no sense (a backbone sample beyond the tip, a bad setting).
+    /// A setting (kinematics, controller) out of its range; `setting` is its TOML key path,
+    /// e.g. `qp.c1` or `kinematics.step_mm`.
+    #[error("setting {setting}: {reason}")]
+    BadSetting {
+        /// The setting's key path.
+        setting: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A request that makes no sense (a backbone sample beyond the tip, an unknown
+    /// controller name, a problem the QP solver refuses).
     #[error("{0}")]
     BadRequest(String),
 }

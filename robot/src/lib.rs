@@ -1,7 +1,8 @@
 //! `ctr-robot`: concentric tube robots — tube sets and their files, the torsionally compliant
 //! kinematics (Xu et al., RA-L 2024, eq. 1-2, with `shared/reference/conventions.md`), tip and
 //! backbone Jacobians, joint limits, the controllers (DLS, QP shape and tip, Algorithm 1) with
-//! their keys, names and colours ([`ControllerKind`]), and the shape error reduction ratio.
+//! their keys, names and colours ([`ControllerKind`]), the shape error reduction ratio, and
+//! the conversions of all these to session messages ([`msgs`]).
 //!
 //! ```
 //! use ctr_robot::{JointLimits, Model, TubeSet};
@@ -22,6 +23,7 @@ pub mod error;
 pub mod kinematics;
 pub mod lie;
 pub mod limits;
+pub mod msgs;
 pub mod reduction;
 pub mod scalar;
 pub mod toml_errors;

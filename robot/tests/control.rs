@@ -3,8 +3,6 @@
 //! shape controller follows the leader better than DLS on a curved path, and settings load
 //! from partial TOML.
 
-#![allow(clippy::unwrap_used)] // Tests fail loudly on purpose.
-
 use ctr_robot::control::{QpSettings, ShapePoints};
 use ctr_robot::{
     ControllerKind, ControllerSettings, JointLimits, KinematicsSettings, Model, ShapeControl,

@@ -2,9 +2,7 @@
 //! symmetry, the torsionally stiff limit, Jacobians against finite differences, and properties
 //! over random joint values.
 
-#![allow(clippy::unwrap_used)] // Tests fail loudly on purpose.
-
-mod common;
+use crate::common;
 
 use ctr_robot::{JacobianMethod, JointLimits, KinematicsSettings, Model, SolveStatus, TubeSet};
 use nalgebra::{Matrix3xX, Rotation3, Vector3};

@@ -60,8 +60,8 @@ impl FromStr for ChunkCompression {
             "none" => Ok(Self::None),
             "lz4" => Ok(Self::Lz4),
             "zstd" => Ok(Self::Zstd),
-            other => Err(FormatsError::InvalidSettings {
-                field: "compression".into(),
+            other => Err(FormatsError::BadSetting {
+                setting: "compression".into(),
                 reason: format!("{other:?} is not one of none, lz4, zstd"),
             }),
         }
@@ -87,8 +87,8 @@ impl WriteSettings {
     /// Checks the settings.
     pub fn validate(&self) -> Result<()> {
         if self.chunk_size_bytes == 0 || self.chunk_size_bytes > Self::MAX_CHUNK_SIZE {
-            return Err(FormatsError::InvalidSettings {
-                field: "chunk_size_bytes".into(),
+            return Err(FormatsError::BadSetting {
+                setting: "chunk_size_bytes".into(),
                 reason: format!(
                     "{} is not in 1..={} bytes",
                     self.chunk_size_bytes,

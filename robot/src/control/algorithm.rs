@@ -156,16 +156,16 @@ impl ControllerSettings {
         self.qp.validate()?;
         let a = &self.algorithm;
         if !(a.fallback_tip_error_mm.is_finite() && a.fallback_tip_error_mm > 0.0) {
-            return Err(RobotError::BadRequest(format!(
-                "algorithm settings: fallback_tip_error_mm = {} must be positive",
-                a.fallback_tip_error_mm
-            )));
+            return Err(RobotError::BadSetting {
+                setting: "algorithm.fallback_tip_error_mm".into(),
+                reason: format!("{} must be positive", a.fallback_tip_error_mm),
+            });
         }
         if !(a.evaluation_spacing_mm.is_finite() && a.evaluation_spacing_mm > 0.0) {
-            return Err(RobotError::BadRequest(format!(
-                "algorithm settings: evaluation_spacing_mm = {} must be positive",
-                a.evaluation_spacing_mm
-            )));
+            return Err(RobotError::BadSetting {
+                setting: "algorithm.evaluation_spacing_mm".into(),
+                reason: format!("{} must be positive", a.evaluation_spacing_mm),
+            });
         }
         Ok(())
     }

@@ -61,25 +61,29 @@ impl DlsSettings {
 
     /// Check the settings for an `n`-tube robot.
     pub fn validate(&self, n: usize) -> Result<()> {
-        let bad = |m: String| Err(RobotError::BadRequest(format!("dls settings: {m}")));
+        let bad = |setting: &str, reason: String| {
+            Err(RobotError::BadSetting {
+                setting: format!("dls.{setting}"),
+                reason,
+            })
+        };
         if self.w0.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
-            return bad(format!("w0 = {:?} must be positive", self.w0));
+            return bad("w0", format!("{:?} must be positive", self.w0));
         }
         if self.w1.len() != 2 * n || self.w1.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
-            return bad(format!(
-                "w1 = {:?} must be {} positive values",
-                self.w1,
-                2 * n
-            ));
+            return bad(
+                "w1",
+                format!("{:?} must be {} positive values", self.w1, 2 * n),
+            );
         }
         if self.max_iterations == 0 {
-            return bad("max_iterations must be at least 1".into());
+            return bad("max_iterations", "must be at least 1".into());
         }
         if !(self.tolerance_mm.is_finite() && self.tolerance_mm > 0.0) {
-            return bad(format!(
-                "tolerance_mm = {} must be positive",
-                self.tolerance_mm
-            ));
+            return bad(
+                "tolerance_mm",
+                format!("{} must be positive", self.tolerance_mm),
+            );
         }
         Ok(())
     }

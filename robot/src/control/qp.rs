@@ -67,7 +67,12 @@ impl QpSettings {
 
     /// Check every field.
     pub fn validate(&self) -> Result<()> {
-        let bad = |m: String| Err(RobotError::BadRequest(format!("qp settings: {m}")));
+        let bad = |setting: &str, reason: String| {
+            Err(RobotError::BadSetting {
+                setting: format!("qp.{setting}"),
+                reason,
+            })
+        };
         for (name, v) in [
             ("c1", self.c1),
             ("c2", self.c2),
@@ -75,7 +80,7 @@ impl QpSettings {
             ("c4", self.c4),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return bad(format!("{name} = {v} must be a non-negative number"));
+                return bad(name, format!("{v} must be a non-negative number"));
             }
         }
         for (name, v) in [
@@ -85,7 +90,7 @@ impl QpSettings {
             ("min_normalizer_mm", self.min_normalizer_mm),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return bad(format!("{name} = {v} must be positive"));
+                return bad(name, format!("{v} must be positive"));
             }
         }
         self.shape_points.validate()

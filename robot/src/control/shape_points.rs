@@ -41,13 +41,15 @@ impl ShapePoints {
     /// Check the placement.
     pub fn validate(&self) -> Result<()> {
         match *self {
-            ShapePoints::PerSection(0) => Err(RobotError::BadRequest(
-                "shape points: per-section count must be at least 1".into(),
-            )),
+            ShapePoints::PerSection(0) => Err(RobotError::BadSetting {
+                setting: "qp.shape_points".into(),
+                reason: "the per-section count must be at least 1".into(),
+            }),
             ShapePoints::Dense { spacing_mm } if !(spacing_mm.is_finite() && spacing_mm > 0.0) => {
-                Err(RobotError::BadRequest(format!(
-                    "shape points: spacing_mm = {spacing_mm} must be positive"
-                )))
+                Err(RobotError::BadSetting {
+                    setting: "qp.shape_points.spacing_mm".into(),
+                    reason: format!("{spacing_mm} must be positive"),
+                })
             }
             _ => Ok(()),
         }

@@ -261,6 +261,10 @@ impl<T: Scalar, const N: usize> Grid<T, N> {
 /// Run one pass. With `FULL = false` only the torsion is integrated (for the shooting Newton
 /// iterations); with `FULL = true` the backbone too, every node is recorded and the requested
 /// samples (arclengths sorted ascending, with their output slots) are evaluated.
+///
+/// Steps: the break-point grid, the initial tube rotations, then per segment and step a
+/// torsion step ([`Segment::torsion_step`]) and, for a full pass, the backbone samples inside
+/// the step and the backbone step itself ([`BackboneWalk`]).
 pub(crate) fn run_pass<T: Scalar, const N: usize, const FULL: bool>(
     tubes: &[TubeConst; N],
     input: &PassInput<T, N>,
@@ -268,162 +272,279 @@ pub(crate) fn run_pass<T: Scalar, const N: usize, const FULL: bool>(
     samples: &[(f64, usize)],
 ) -> PassOutput<T, N> {
     let grid = Grid::new(tubes, &input.l);
-    let mut psi = [T::cst(0.0); N];
+    let mut psi = initial_rotations(tubes, input);
     let mut dpsi = input.v;
-    for i in 0..N {
-        // psi_i(0) = a_i − beta_i psi_i'(0), beta_i = l_i − L_i.
-        psi[i] = input.a[i] - (input.l[i] - tubes[i].length_mm) * input.v[i];
-    }
-    let mut r = rot_z(psi[0]);
-    let mut p = [T::cst(0.0); 3];
-    let mut nodes = Vec::new();
-    let mut out_samples = Vec::new();
-    if FULL {
-        nodes.reserve(32);
-        out_samples.resize(
-            samples.len(),
-            NodeT {
-                s: T::cst(0.0),
-                r,
-                p,
-                psi,
-                dpsi,
-            },
-        );
-        nodes.push(NodeT {
-            s: T::cst(0.0),
-            r,
-            p,
-            psi,
-            dpsi,
-        });
-    }
-    let mut tube_end_node = [0usize; N];
-    let mut next_sample = 0usize;
+    let mut walk = BackboneWalk::<T, N>::start::<FULL>(&psi, &dpsi, samples.len());
     let last_seg = grid.npoints - 2;
     for (k, seg) in grid.segments.iter().enumerate() {
         let s0 = grid.points[k];
         let len = grid.points[k + 1] - s0;
-        let nsteps = if seg.constant_curvature() {
-            1
-        } else {
-            ((len.re() / h_max_mm).ceil() as usize).max(1)
-        };
+        let nsteps = seg.steps(len.re(), h_max_mm);
         let h = len * (1.0 / nsteps as f64);
         let mut acc0 = seg.accel(&psi);
-        let mut u0 = if FULL {
-            seg.curvature(&psi, &dpsi)
-        } else {
-            [T::cst(0.0); 3]
-        };
+        if FULL {
+            walk.u0 = seg.curvature(&psi, &dpsi);
+        }
         for step in 0..nsteps {
-            let sa = s0 + h * step as f64;
-            // Runge–Kutta–Nyström, 4th order, nodes 0, 1/2, 1.
-            let (psi1, dpsi1, acc1) = if seg.npairs == 0 {
-                let mut psi1 = psi;
-                for i in 0..N {
-                    if seg.present[i] {
-                        psi1[i] += h * dpsi[i];
-                    }
-                }
-                (psi1, dpsi, [T::cst(0.0); N])
-            } else {
-                let mut y2 = psi;
-                for i in 0..N {
-                    if seg.present[i] {
-                        y2[i] += h * dpsi[i] * 0.5 + h * h * acc0[i] * 0.125;
-                    }
-                }
-                let k2 = seg.accel(&y2);
-                let mut y3 = psi;
-                for i in 0..N {
-                    if seg.present[i] {
-                        y3[i] += h * dpsi[i] + h * h * k2[i] * 0.5;
-                    }
-                }
-                let k3 = seg.accel(&y3);
-                let mut psi1 = psi;
-                let mut dpsi1 = dpsi;
-                for i in 0..N {
-                    if seg.present[i] {
-                        psi1[i] += h * dpsi[i] + h * h * (acc0[i] + k2[i] * 2.0) * (1.0 / 6.0);
-                        dpsi1[i] += h * (acc0[i] + k2[i] * 4.0 + k3[i]) * (1.0 / 6.0);
-                    }
-                }
-                let acc1 = seg.accel(&psi1);
-                (psi1, dpsi1, acc1)
-            };
+            let (psi1, dpsi1, acc1) = seg.torsion_step(h, &psi, &dpsi, &acc0);
             if FULL {
-                let interp = |t: T| {
-                    let mut ps = [T::cst(0.0); N];
-                    let mut dps = [T::cst(0.0); N];
-                    for i in 0..N {
-                        ps[i] = hermite(psi[i], h * dpsi[i], psi1[i], h * dpsi1[i], t);
-                        dps[i] = hermite(dpsi[i], h * acc0[i], dpsi1[i], h * acc1[i], t);
-                    }
-                    (ps, dps)
+                let st = Step {
+                    sa: s0 + h * step as f64,
+                    h,
+                    psi: &psi,
+                    dpsi: &dpsi,
+                    acc0: &acc0,
+                    psi1: &psi1,
+                    dpsi1: &dpsi1,
+                    acc1: &acc1,
                 };
-                let sb = sa + h;
                 let is_last = k == last_seg && step + 1 == nsteps;
-                while next_sample < samples.len() && (samples[next_sample].0 < sb.re() || is_last) {
-                    let (s_req, slot) = samples[next_sample];
-                    let delta = T::cst(s_req) - sa;
-                    // A zero-length step (coinciding break points, or l_1 = 0) has no interior.
-                    let t = if h.re() > 0.0 { delta / h } else { T::cst(0.0) };
-                    let (psm, dpsm) = interp(t * 0.5);
-                    let (pse, dpse) = interp(t);
-                    let (dr, dp) = magnus_step(
-                        u0,
-                        seg.curvature(&psm, &dpsm),
-                        seg.curvature(&pse, &dpse),
-                        delta,
-                    );
-                    let rp = mat_vec(&r, dp);
-                    out_samples[slot] = NodeT {
-                        s: T::cst(s_req),
-                        r: mat_mul(&r, &dr),
-                        p: [p[0] + rp[0], p[1] + rp[1], p[2] + rp[2]],
-                        psi: pse,
-                        dpsi: dpse,
-                    };
-                    next_sample += 1;
-                }
-                let u1 = seg.curvature(&psi1, &dpsi1);
-                let um = if seg.constant_curvature() {
-                    u0
-                } else {
-                    let (psm, dpsm) = interp(T::cst(0.5));
-                    seg.curvature(&psm, &dpsm)
-                };
-                let (dr, dp) = magnus_step(u0, um, u1, h);
-                let rp = mat_vec(&r, dp);
-                p = [p[0] + rp[0], p[1] + rp[1], p[2] + rp[2]];
-                r = mat_mul(&r, &dr);
-                u0 = u1;
-                nodes.push(NodeT {
-                    s: sb,
-                    r,
-                    p,
-                    psi: psi1,
-                    dpsi: dpsi1,
-                });
+                walk.samples_in_step(seg, &st, samples, is_last);
+                walk.step(seg, &st);
             }
             psi = psi1;
             dpsi = dpsi1;
             acc0 = acc1;
         }
         if FULL {
-            for i in 0..N {
-                if grid.end_idx[i] == k + 1 {
-                    tube_end_node[i] = nodes.len() - 1;
-                }
-            }
+            walk.mark_tube_ends(&grid.end_idx, k + 1);
         }
     }
     PassOutput {
         residual: dpsi,
-        nodes,
-        tube_end_node,
-        samples: out_samples,
+        nodes: walk.nodes,
+        tube_end_node: walk.tube_end_node,
+        samples: walk.samples,
+    }
+}
+
+/// The tube rotations at the base, `psi_i(0) = a_i − beta_i psi_i'(0)`, `beta_i = l_i − L_i`.
+#[inline(always)]
+fn initial_rotations<T: Scalar, const N: usize>(
+    tubes: &[TubeConst; N],
+    input: &PassInput<T, N>,
+) -> [T; N] {
+    let mut psi = [T::cst(0.0); N];
+    for i in 0..N {
+        psi[i] = input.a[i] - (input.l[i] - tubes[i].length_mm) * input.v[i];
+    }
+    psi
+}
+
+impl<const N: usize> Segment<N> {
+    /// The number of steps on a segment of length `len_mm`: one where the curvature is
+    /// constant (the Magnus step is exact there), else steps of at most `h_max_mm`.
+    #[inline(always)]
+    fn steps(&self, len_mm: f64, h_max_mm: f64) -> usize {
+        if self.constant_curvature() {
+            1
+        } else {
+            ((len_mm / h_max_mm).ceil() as usize).max(1)
+        }
+    }
+
+    /// One torsion step of length `h` from `(psi, dpsi)` with `acc0 = psi''` there:
+    /// Runge–Kutta–Nyström, 4th order, nodes 0, 1/2, 1 (exact, linear `psi`, without
+    /// couplings). Returns `psi`, `psi'` and `psi''` at the step's end.
+    #[inline(always)]
+    fn torsion_step<T: Scalar>(
+        &self,
+        h: T,
+        psi: &[T; N],
+        dpsi: &[T; N],
+        acc0: &[T; N],
+    ) -> ([T; N], [T; N], [T; N]) {
+        if self.npairs == 0 {
+            let mut psi1 = *psi;
+            for i in 0..N {
+                if self.present[i] {
+                    psi1[i] += h * dpsi[i];
+                }
+            }
+            return (psi1, *dpsi, [T::cst(0.0); N]);
+        }
+        let mut y2 = *psi;
+        for i in 0..N {
+            if self.present[i] {
+                y2[i] += h * dpsi[i] * 0.5 + h * h * acc0[i] * 0.125;
+            }
+        }
+        let k2 = self.accel(&y2);
+        let mut y3 = *psi;
+        for i in 0..N {
+            if self.present[i] {
+                y3[i] += h * dpsi[i] + h * h * k2[i] * 0.5;
+            }
+        }
+        let k3 = self.accel(&y3);
+        let mut psi1 = *psi;
+        let mut dpsi1 = *dpsi;
+        for i in 0..N {
+            if self.present[i] {
+                psi1[i] += h * dpsi[i] + h * h * (acc0[i] + k2[i] * 2.0) * (1.0 / 6.0);
+                dpsi1[i] += h * (acc0[i] + k2[i] * 4.0 + k3[i]) * (1.0 / 6.0);
+            }
+        }
+        let acc1 = self.accel(&psi1);
+        (psi1, dpsi1, acc1)
+    }
+}
+
+/// One torsion step: from arclength `sa` over `h`, the torsion at its start (`psi`, `dpsi`,
+/// `acc0`) and end (`psi1`, `dpsi1`, `acc1`).
+struct Step<'a, T, const N: usize> {
+    sa: T,
+    h: T,
+    psi: &'a [T; N],
+    dpsi: &'a [T; N],
+    acc0: &'a [T; N],
+    psi1: &'a [T; N],
+    dpsi1: &'a [T; N],
+    acc1: &'a [T; N],
+}
+
+impl<T: Scalar, const N: usize> Step<'_, T, N> {
+    /// `psi` and `psi'` at fraction `t` of the step (cubic Hermite interpolation).
+    #[inline(always)]
+    fn interp(&self, t: T) -> ([T; N], [T; N]) {
+        let h = self.h;
+        let mut ps = [T::cst(0.0); N];
+        let mut dps = [T::cst(0.0); N];
+        for i in 0..N {
+            ps[i] = hermite(
+                self.psi[i],
+                h * self.dpsi[i],
+                self.psi1[i],
+                h * self.dpsi1[i],
+                t,
+            );
+            dps[i] = hermite(
+                self.dpsi[i],
+                h * self.acc0[i],
+                self.dpsi1[i],
+                h * self.acc1[i],
+                t,
+            );
+        }
+        (ps, dps)
+    }
+}
+
+/// The backbone of a full pass as it is integrated: the current frame (`r`, `p`) and
+/// curvature `u0`, the nodes so far, the requested samples and where each tube ended.
+struct BackboneWalk<T, const N: usize> {
+    r: M3<T>,
+    p: V3<T>,
+    u0: V3<T>,
+    nodes: Vec<NodeT<T, N>>,
+    samples: Vec<NodeT<T, N>>,
+    next_sample: usize,
+    tube_end_node: [usize; N],
+}
+
+impl<T: Scalar, const N: usize> BackboneWalk<T, N> {
+    /// At the base with the tube rotations `psi` and rates `dpsi`: for a full pass, the base
+    /// node and `sample_count` sample slots; otherwise nothing is recorded.
+    #[inline(always)]
+    fn start<const FULL: bool>(psi: &[T; N], dpsi: &[T; N], sample_count: usize) -> Self {
+        let r = rot_z(psi[0]);
+        let p = [T::cst(0.0); 3];
+        let mut walk = Self {
+            r,
+            p,
+            u0: [T::cst(0.0); 3],
+            nodes: Vec::new(),
+            samples: Vec::new(),
+            next_sample: 0,
+            tube_end_node: [0usize; N],
+        };
+        if FULL {
+            let base = NodeT {
+                s: T::cst(0.0),
+                r,
+                p,
+                psi: *psi,
+                dpsi: *dpsi,
+            };
+            walk.nodes.reserve(32);
+            walk.samples.resize(sample_count, base);
+            walk.nodes.push(base);
+        }
+        walk
+    }
+
+    /// Evaluates the requested samples that fall inside `st` (all remaining ones on the last
+    /// step), by a partial Magnus step from the step's start.
+    #[inline(always)]
+    fn samples_in_step(
+        &mut self,
+        seg: &Segment<N>,
+        st: &Step<'_, T, N>,
+        samples: &[(f64, usize)],
+        is_last: bool,
+    ) {
+        let sb = st.sa + st.h;
+        while self.next_sample < samples.len() && (samples[self.next_sample].0 < sb.re() || is_last)
+        {
+            let (s_req, slot) = samples[self.next_sample];
+            let delta = T::cst(s_req) - st.sa;
+            // A zero-length step (coinciding break points, or l_1 = 0) has no interior.
+            let t = if st.h.re() > 0.0 {
+                delta / st.h
+            } else {
+                T::cst(0.0)
+            };
+            let (psm, dpsm) = st.interp(t * 0.5);
+            let (pse, dpse) = st.interp(t);
+            let (dr, dp) = magnus_step(
+                self.u0,
+                seg.curvature(&psm, &dpsm),
+                seg.curvature(&pse, &dpse),
+                delta,
+            );
+            let rp = mat_vec(&self.r, dp);
+            self.samples[slot] = NodeT {
+                s: T::cst(s_req),
+                r: mat_mul(&self.r, &dr),
+                p: [self.p[0] + rp[0], self.p[1] + rp[1], self.p[2] + rp[2]],
+                psi: pse,
+                dpsi: dpse,
+            };
+            self.next_sample += 1;
+        }
+    }
+
+    /// The backbone over the whole step (Magnus step), recorded as a node.
+    #[inline(always)]
+    fn step(&mut self, seg: &Segment<N>, st: &Step<'_, T, N>) {
+        let u1 = seg.curvature(st.psi1, st.dpsi1);
+        let um = if seg.constant_curvature() {
+            self.u0
+        } else {
+            let (psm, dpsm) = st.interp(T::cst(0.5));
+            seg.curvature(&psm, &dpsm)
+        };
+        let (dr, dp) = magnus_step(self.u0, um, u1, st.h);
+        let rp = mat_vec(&self.r, dp);
+        self.p = [self.p[0] + rp[0], self.p[1] + rp[1], self.p[2] + rp[2]];
+        self.r = mat_mul(&self.r, &dr);
+        self.u0 = u1;
+        self.nodes.push(NodeT {
+            s: st.sa + st.h,
+            r: self.r,
+            p: self.p,
+            psi: *st.psi1,
+            dpsi: *st.dpsi1,
+        });
+    }
+
+    /// The last node is where each tube ending at break point `point` ends.
+    #[inline(always)]
+    fn mark_tube_ends(&mut self, end_idx: &[usize; N], point: usize) {
+        for i in 0..N {
+            if end_idx[i] == point {
+                self.tube_end_node[i] = self.nodes.len() - 1;
+            }
+        }
     }
 }

@@ -67,18 +67,23 @@ impl Default for KinematicsSettings {
 impl KinematicsSettings {
     /// Check every field.
     pub fn validate(&self) -> Result<()> {
-        let bad = |m: String| Err(RobotError::BadRequest(format!("kinematics settings: {m}")));
+        let bad = |setting: &str, reason: String| {
+            Err(RobotError::BadSetting {
+                setting: format!("kinematics.{setting}"),
+                reason,
+            })
+        };
         if !(self.step_mm.is_finite() && self.step_mm > 0.0) {
-            return bad(format!("step_mm = {} must be positive", self.step_mm));
+            return bad("step_mm", format!("{} must be positive", self.step_mm));
         }
         if !(self.tolerance_rad_per_mm.is_finite() && self.tolerance_rad_per_mm > 0.0) {
-            return bad(format!(
-                "tolerance_rad_per_mm = {} must be positive",
-                self.tolerance_rad_per_mm
-            ));
+            return bad(
+                "tolerance_rad_per_mm",
+                format!("{} must be positive", self.tolerance_rad_per_mm),
+            );
         }
         if self.max_iterations == 0 {
-            return bad("max_iterations must be at least 1".into());
+            return bad("max_iterations", "must be at least 1".into());
         }
         if let JacobianMethod::CentralDifference {
             length_step_mm,
@@ -90,9 +95,13 @@ impl KinematicsSettings {
         } = self.jacobian
         {
             if !(length_step_mm > 0.0 && angle_step_rad > 0.0) {
-                return bad(format!(
-                    "jacobian steps must be positive (length_step_mm = {length_step_mm}, angle_step_rad = {angle_step_rad})"
-                ));
+                return bad(
+                    "jacobian",
+                    format!(
+                        "the steps must be positive (length_step_mm = {length_step_mm}, \
+                         angle_step_rad = {angle_step_rad})"
+                    ),
+                );
             }
         }
         Ok(())
