@@ -6,7 +6,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use ctr_bench::{Backbone, Camera, CameraConfig, Scene};
+use ctr_bench::{Backbone, CameraConfig, Scene, SimCamera};
 use ctr_robot::{Model, TubeSet};
 
 fn render(c: &mut Criterion) {
@@ -20,7 +20,7 @@ fn render(c: &mut Criterion) {
             height: h,
             ..CameraConfig::default()
         };
-        let camera = Camera::from_config(&config, 1);
+        let camera = SimCamera::from_config(&config, 1);
         let mut frame = 0u64;
         group.bench_function(format!("jpeg_{w}x{h}"), |b| {
             b.iter(|| {

@@ -5,7 +5,7 @@
 
 use nalgebra::Vector3;
 
-use crate::camera::CameraModel;
+use crate::camera::CameraGeometry;
 use crate::scene::STRAIGHT_SECTION_MM;
 use ctr_rng::Rng;
 
@@ -59,7 +59,7 @@ impl ValueNoise {
 }
 
 /// The background image (RGB, row-major) of `camera` with `clutter_count` clutter lines.
-pub(crate) fn render_background(camera: &CameraModel, seed: u64, clutter_count: u32) -> Vec<u8> {
+pub(crate) fn render_background(camera: &CameraGeometry, seed: u64, clutter_count: u32) -> Vec<u8> {
     let (w, h) = (camera.width, camera.height);
     let scale = w as f32 / 1280.0;
     let mut rng = Rng::new(seed, 0x0B6D);
@@ -97,7 +97,7 @@ pub(crate) fn render_background(camera: &CameraModel, seed: u64, clutter_count: 
 type Rect = [f32; 4];
 
 /// The pixel bounding box of the base region, grown by `margin_px`.
-fn base_region_px(camera: &CameraModel, margin_px: f32) -> Option<Rect> {
+fn base_region_px(camera: &CameraGeometry, margin_px: f32) -> Option<Rect> {
     let (lo, hi) = BASE_REGION_MM;
     let mut rect = [f32::MAX, f32::MAX, f32::MIN, f32::MIN];
     for k in 0..8 {
@@ -253,7 +253,7 @@ fn stroke(
 
 /// The guide block: the convex hull of its projected corners, filled (anti-aliased) with a
 /// slight vertical gradient.
-fn draw_guide_block(rgb: &mut [f32], camera: &CameraModel) {
+fn draw_guide_block(rgb: &mut [f32], camera: &CameraGeometry) {
     let (hw, front) = (GUIDE_BLOCK_HALF_WIDTH_MM, -STRAIGHT_SECTION_MM);
     let mut corners = Vec::with_capacity(8);
     for k in 0..8 {

@@ -21,54 +21,83 @@ use crate::em::EmTracker;
 use crate::error::Result;
 use crate::events::{ScheduledEvent, schedule};
 use crate::motion::{JointMotion, Smoother};
-use crate::msgs::{M_PER_MM, point_m, quaternion, transform_m};
 use crate::operator::{Operator, STYLUS_FRAME};
+use crate::outputs::backbone_path;
 pub use crate::outputs::{FrameRequest, Output, Tick};
-use crate::outputs::{backbone_path, desired_path, failed_step_message, joint_state, step_message};
-use crate::render::{Camera, RenderSettings};
+use crate::render::{RenderSettings, SimCamera};
 use crate::scenario::{Scenario, bad};
 use crate::scene::{BACKBONE_SPACING_MM, Backbone, Scene};
 use crate::timeline::{Timeline, ms};
 use ctr_rng::Rng;
+use ctr_robot::msgs::{
+    M_PER_MM, desired_path, failed_step_message, joint_state, point_m, quaternion, step_message,
+    transform_m,
+};
 
 /// Nanoseconds per millisecond (one tick).
 const NANOS_PER_MS: u64 = 1_000_000;
 
-/// The simulated phantom bench.
+/// The simulated phantom bench: the scenario, the robot under its controller, the operator and
+/// sensors it simulates, and the 1 ms schedule that says what is due when.
 pub struct Bench {
     scenario: Scenario,
+    robot: RobotLoop,
+    schedule: Schedule,
+    operator: Operator,
+    em: EmTracker,
+    cameras: Vec<SimCamera>,
+    /// The last published state of the grey button (`None` before the first tick).
+    button: Option<bool>,
+}
+
+/// The robot in the loop: its model and limits, the controller and its settings, and the
+/// joint motion the joint commands follow.
+struct RobotLoop {
     model: &'static Model,
     limits: JointLimits,
     kind: ControllerKind,
     settings: ControllerSettings,
-    control: ShapeControl<'static>,
+    /// Algorithm 1 (or DLS) since the start of the current controller run.
+    shape_control: ShapeControl<'static>,
+    /// When the current controller run started (ms).
     control_run_ms: u64,
-    operator: Operator,
-    em: EmTracker,
-    cameras: Vec<Camera>,
-    events: Vec<ScheduledEvent>,
     q_init: Vec<f64>,
+    /// The commanded joint trajectory (linear per controller period, minimum jerk homing).
+    motion: JointMotion,
+    /// The last joint command (for its velocity).
+    last_command: Option<Vec<f64>>,
+    /// The desired shape's smoothing of the tip commands.
+    smoother: Smoother,
+    /// The next controller step's index.
+    waypoint: u32,
+    /// The last backbone's base torsion, the next solve's initial guess.
+    torsion_guess: Option<Vec<f64>>,
+}
+
+/// The 1 ms schedule: the clock, the periods of the periodic outputs, the events and the next
+/// frame of each camera.
+struct Schedule {
+    /// Header stamps are `epoch_nanos` + time since the session start.
     epoch_nanos: u64,
     next_ms: u64,
     finished: bool,
+    /// The controller period (ms).
     period_ms: u64,
+    /// The desired shape's publishing period (ms).
     desired_period_ms: u64,
+    /// The EM tracker's period (ms).
     em_period_ms: u64,
-    motion: JointMotion,
-    last_command: Option<Vec<f64>>,
-    smoother: Smoother,
-    waypoint: u32,
+    /// Per camera, the index of its next frame.
     next_frame: Vec<u64>,
-    button: Option<bool>,
-    torsion_guess: Option<Vec<f64>>,
+    events: Vec<ScheduledEvent>,
 }
 
 impl std::fmt::Debug for Bench {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Bench")
             .field("scenario", &self.scenario.name)
-            .field("controller", &self.kind)
-            .field("next_ms", &self.next_ms)
+            .field("controller", &self.robot.kind)
+            .field("next_ms", &self.schedule.next_ms)
             .finish_non_exhaustive()
     }
 }
@@ -138,49 +167,55 @@ impl Bench {
             .enumerate()
             .map(|(i, config)| {
                 let seed = Rng::new(scenario.seed, 0xCA3E_0000 + i as u64).next_u64();
-                Camera::new(
-                    crate::camera::CameraModel::from_config(config),
+                SimCamera::new(
+                    crate::camera::CameraGeometry::from_config(config),
                     RenderSettings::from_config(config, seed),
                 )
             })
             .collect::<Vec<_>>();
         let period_ms = ms(1.0 / scenario.controller.rate_hz).max(1);
+        let em_period_ms = ms(1.0 / scenario.em.rate_hz).max(1);
+        let control_run_ms = operator.timeline().insertion_ms;
         Ok(Self {
             scenario: scenario.clone(),
-            model,
-            limits,
-            kind: controller,
-            settings,
-            control,
-            control_run_ms: operator.timeline().insertion_ms,
-            em: EmTracker::new(&scenario.em, scenario.seed),
-            next_frame: vec![0; cameras.len()],
-            cameras,
-            events,
-            motion: JointMotion::hold(&q_init),
-            q_init,
-            epoch_nanos: 0,
-            next_ms: 0,
-            finished: false,
-            period_ms,
-            desired_period_ms: ms(1.0 / scenario.controller.desired_rate_hz).max(1),
-            em_period_ms: ms(1.0 / scenario.em.rate_hz).max(1),
-            last_command: None,
-            smoother: Smoother::new(
-                home.tip_mm,
-                scenario.controller.desired_smoothing_s,
+            robot: RobotLoop {
+                model,
+                limits,
+                kind: controller,
+                settings,
+                shape_control: control,
+                control_run_ms,
+                motion: JointMotion::hold(&q_init),
+                q_init,
+                last_command: None,
+                smoother: Smoother::new(
+                    home.tip_mm,
+                    scenario.controller.desired_smoothing_s,
+                    period_ms,
+                ),
+                waypoint: 0,
+                torsion_guess: Some(home.torsion.torsion_base_rad_per_mm),
+            },
+            schedule: Schedule {
+                epoch_nanos: 0,
+                next_ms: 0,
+                finished: false,
                 period_ms,
-            ),
-            waypoint: 0,
+                desired_period_ms: ms(1.0 / scenario.controller.desired_rate_hz).max(1),
+                em_period_ms,
+                next_frame: vec![0; cameras.len()],
+                events,
+            },
+            em: EmTracker::new(&scenario.em, scenario.seed),
+            cameras,
             button: None,
-            torsion_guess: Some(home.torsion.torsion_base_rad_per_mm),
             operator,
         })
     }
 
     /// Header stamps become `epoch_nanos + time since the session start`.
     pub fn set_epoch_nanos(&mut self, epoch_nanos: u64) {
-        self.epoch_nanos = epoch_nanos;
+        self.schedule.epoch_nanos = epoch_nanos;
     }
 
     /// The whole session's length (ns): the last tick is at this time.
@@ -189,7 +224,7 @@ impl Bench {
     }
 
     /// The cameras (render frame requests through these).
-    pub fn cameras(&self) -> &[Camera] {
+    pub fn cameras(&self) -> &[SimCamera] {
         &self.cameras
     }
 
@@ -210,12 +245,12 @@ impl Bench {
 
     /// The robot model.
     pub fn model(&self) -> &Model {
-        self.model
+        self.robot.model
     }
 
     /// The controller being run.
     pub fn controller(&self) -> ControllerKind {
-        self.kind
+        self.robot.kind
     }
 
     /// The messages published once, stamped `stamp_nanos` (absolute): per camera its
@@ -257,19 +292,19 @@ impl Bench {
     /// expected: commands stay inside the joint limits). Controller failures are reported as
     /// `ControllerStep` statuses, not errors.
     pub fn tick(&mut self) -> Result<Option<Tick>> {
-        if self.finished {
+        if self.schedule.finished {
             return Ok(None);
         }
-        let t_ms = self.next_ms;
+        let t_ms = self.schedule.next_ms;
         let tl = self.operator.timeline().clone();
-        let stamp = self.epoch_nanos + t_ms * NANOS_PER_MS;
+        let stamp = self.schedule.epoch_nanos + t_ms * NANOS_PER_MS;
         let t_s = t_ms as f64 / 1000.0;
         let mut outputs = Vec::new();
 
-        for event in self.events.iter().filter(|e| e.t_ms == t_ms) {
+        for event in self.schedule.events.iter().filter(|e| e.t_ms == t_ms) {
             outputs.push(Output::Event(SessionEvent {
                 header: Header::new(stamp, "robot"),
-                event: event.name.into(),
+                event: event.kind.name().into(),
                 detail: event.detail.clone(),
             }));
         }
@@ -284,24 +319,24 @@ impl Bench {
         }
 
         if t_ms == tl.calibration_end_ms {
-            let from = self.motion.at(t_ms);
-            self.motion = JointMotion::minimum_jerk(
+            let from = self.robot.motion.at(t_ms);
+            self.robot.motion = JointMotion::minimum_jerk(
                 from,
-                self.q_init.clone(),
+                self.robot.q_init.clone(),
                 t_ms,
                 ms(self.scenario.homing_s),
             );
         }
         if let Some(run) = tl.controller_run_start(t_ms) {
-            if (t_ms - run) % self.period_ms == 0 {
-                if run != self.control_run_ms {
+            if (t_ms - run) % self.schedule.period_ms == 0 {
+                if run != self.robot.control_run_ms {
                     self.restart_controller(run)?;
                 }
                 self.controller_step(t_ms, t_s, stamp, &mut outputs);
             }
-            if (t_ms - run) % self.desired_period_ms == 0 {
+            if (t_ms - run) % self.schedule.desired_period_ms == 0 {
                 outputs.push(Output::DesiredShape(desired_path(
-                    self.control.desired(),
+                    self.robot.shape_control.desired(),
                     stamp,
                 )));
             }
@@ -310,19 +345,19 @@ impl Bench {
         if tl.inserted(t_ms) {
             outputs.push(Output::JointCommand(self.joint_command(t_ms, stamp)));
         }
-        let em_due = tl.inserted(t_ms) && t_ms % self.em_period_ms == 0;
+        let em_due = tl.inserted(t_ms) && t_ms % self.schedule.em_period_ms == 0;
         let frames_due: Vec<usize> = (0..self.cameras.len())
             .filter(|&i| self.frame_due(i, t_ms))
             .collect();
         let backbone = if tl.inserted(t_ms) && (em_due || !frames_due.is_empty()) {
-            let q = self.motion.at(t_ms);
+            let q = self.robot.motion.at(t_ms);
             let (backbone, shape) = Backbone::from_model(
-                self.model,
+                self.robot.model,
                 &q,
-                self.torsion_guess.as_deref(),
+                self.robot.torsion_guess.as_deref(),
                 BACKBONE_SPACING_MM,
             )?;
-            self.torsion_guess = Some(shape.torsion.torsion_base_rad_per_mm);
+            self.robot.torsion_guess = Some(shape.torsion.torsion_base_rad_per_mm);
             Some(backbone)
         } else {
             None
@@ -346,17 +381,17 @@ impl Bench {
                     camera: i,
                     time_nanos: t_ms * NANOS_PER_MS,
                     stamp_nanos: stamp,
-                    frame_index: self.next_frame[i],
+                    frame_index: self.schedule.next_frame[i],
                     scene: scene.clone(),
                 }));
-                self.next_frame[i] += 1;
+                self.schedule.next_frame[i] += 1;
             }
         }
 
         if t_ms >= tl.end_ms {
-            self.finished = true;
+            self.schedule.finished = true;
         }
-        self.next_ms += 1;
+        self.schedule.next_ms += 1;
         Ok(Some(Tick {
             time_nanos: t_ms * NANOS_PER_MS,
             outputs,
@@ -367,22 +402,22 @@ impl Bench {
     /// tick at or after it).
     fn frame_due(&self, i: usize, t_ms: u64) -> bool {
         let fps = self.scenario.cameras[i].fps;
-        let due_ms = (self.next_frame[i] as f64 * 1000.0 / fps - 1e-6).ceil();
+        let due_ms = (self.schedule.next_frame[i] as f64 * 1000.0 / fps - 1e-6).ceil();
         t_ms <= self.operator.timeline().end_ms && t_ms as f64 >= due_ms
     }
 
     /// A fresh controller at `q_init` (navigation starts from the paper's initial joints).
     fn restart_controller(&mut self, run_ms: u64) -> Result<()> {
-        self.control = ShapeControl::new(
-            self.model,
-            self.limits.clone(),
-            self.kind,
-            self.settings.clone(),
-            &self.q_init,
+        self.robot.shape_control = ShapeControl::new(
+            self.robot.model,
+            self.robot.limits.clone(),
+            self.robot.kind,
+            self.robot.settings.clone(),
+            &self.robot.q_init,
         )?;
-        self.control_run_ms = run_ms;
-        self.motion = JointMotion::hold(&self.q_init);
-        self.smoother.reset(self.operator.home_mm());
+        self.robot.control_run_ms = run_ms;
+        self.robot.motion = JointMotion::hold(&self.robot.q_init);
+        self.robot.smoother.reset(self.operator.home_mm());
         Ok(())
     }
 
@@ -390,40 +425,46 @@ impl Bench {
     /// to the result over one controller period.
     fn controller_step(&mut self, t_ms: u64, t_s: f64, stamp: u64, outputs: &mut Vec<Output>) {
         let waypoint = self.operator.tip_command_mm(t_s);
-        let desired = self.smoother.push(waypoint);
+        let desired = self.robot.smoother.push(waypoint);
         outputs.push(Output::TipCommand(PointStamped {
             header: Header::new(stamp, "robot"),
             point: point_m(&waypoint),
         }));
         let header = Header::new(stamp, "robot");
-        let step = match self.control.step_with_desired(waypoint, desired) {
+        let step = match self
+            .robot
+            .shape_control
+            .step_with_desired(waypoint, desired)
+        {
             Ok(report) => {
-                let from = self.motion.at(t_ms);
-                self.motion = JointMotion::linear(from, report.q.clone(), t_ms, self.period_ms);
-                step_message(&report, header, self.waypoint)
+                let from = self.robot.motion.at(t_ms);
+                self.robot.motion =
+                    JointMotion::linear(from, report.q.clone(), t_ms, self.schedule.period_ms);
+                step_message(&report, header, self.robot.waypoint)
             }
             Err(err) => {
                 let tip_error = self
+                    .robot
                     .model
-                    .shape(self.control.q(), None, &[])
+                    .shape(self.robot.shape_control.q(), None, &[])
                     .map_or(f64::NAN, |s| (s.tip_mm - waypoint).norm() * M_PER_MM);
                 failed_step_message(
-                    self.kind,
+                    self.robot.kind,
                     &err.to_string(),
                     tip_error,
                     header,
-                    self.waypoint,
+                    self.robot.waypoint,
                 )
             }
         };
-        self.waypoint += 1;
+        self.robot.waypoint += 1;
         outputs.push(Output::ControllerStep(step));
     }
 
     fn joint_command(&mut self, t_ms: u64, stamp: u64) -> JointState {
-        let q = self.motion.at(t_ms);
-        let message = joint_state(&q, self.last_command.as_deref(), stamp);
-        self.last_command = Some(q);
+        let q = self.robot.motion.at(t_ms);
+        let message = joint_state(&q, self.robot.last_command.as_deref(), stamp);
+        self.robot.last_command = Some(q);
         message
     }
 }

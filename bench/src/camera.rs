@@ -1,4 +1,4 @@
-//! `CameraModel`: a pinhole camera's geometry. The 3x4 projection maps the robot frame in
+//! `CameraGeometry`: a pinhole camera's geometry. The 3x4 projection maps the robot frame in
 //! **metres** to pixels with the pixel-centre convention of conventions.md (the centre of the
 //! pixel in column c, row r is at (x, y) = (c, r); x right, y down). Built from a scenario's
 //! camera table, from intrinsics and a pose, or from a recorded projection (decomposed into
@@ -6,15 +6,14 @@
 //! robot-to-optical-frame transform) and the projection of a backbone.
 
 use ctr_formats::msgs::{CameraCalibration, CameraInfo, Header, TransformStamped};
-use nalgebra::{Matrix3, Matrix3x4, Rotation3, Vector3, Vector4};
+use ctr_formats::projection::project_m;
+use nalgebra::{Matrix3, Matrix3x4, Rotation3, Vector3};
+
+use ctr_robot::msgs::{M_PER_MM, quaternion, transform_m};
 
 use crate::error::{BenchError, Result};
-use crate::msgs::{quaternion, transform_m};
 use crate::scenario::{CameraConfig, CameraView};
 use crate::scene::Backbone;
-
-/// Metres per millimetre.
-const M_PER_MM: f64 = 1e-3;
 
 /// Pinhole intrinsics (px).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -59,7 +58,7 @@ pub struct CameraPose {
 
 /// A pinhole camera's geometry.
 #[derive(Clone, Debug, PartialEq)]
-pub struct CameraModel {
+pub struct CameraGeometry {
     /// Name, e.g. `cam_yz` (topics `/<name>/...`, frame `<name>_optical`).
     pub name: String,
     /// Image width (px).
@@ -75,7 +74,7 @@ pub struct CameraModel {
     pub pose: CameraPose,
 }
 
-impl CameraModel {
+impl CameraGeometry {
     /// The camera of a scenario's camera table: the ideal orientation of its view, turned by
     /// `tilt_deg` (about the camera's x), `pan_deg` (y) and `roll_deg` (z), looking at
     /// `look_at_mm` from `distance_mm`; principal point at the image centre.
@@ -190,11 +189,11 @@ impl CameraModel {
         format!("{}_optical", self.name)
     }
 
-    /// The pixel of a point in the robot frame (m), or `None` behind (or at) the camera plane.
-    /// The pixel may lie outside the image.
+    /// The pixel of a point in the robot frame (m), or `None` behind (or at) the camera plane
+    /// (the file format's projection, [`ctr_formats::projection::project_m`], and its
+    /// cut-off). The pixel may lie outside the image.
     pub fn project_m(&self, p_m: &Vector3<f64>) -> Option<(f64, f64)> {
-        let h = self.projection * Vector4::new(p_m.x, p_m.y, p_m.z, 1.0);
-        (h.z > 1e-9).then(|| (h.x / h.z, h.y / h.z))
+        project_m(&self.projection_row_major(), [p_m.x, p_m.y, p_m.z]).map(|[u, v]| (u, v))
     }
 
     /// The pixel of a point in the robot frame (mm), or `None` behind the camera.
@@ -353,9 +352,9 @@ mod tests {
             height: 360,
             ..CameraConfig::default()
         };
-        let cam = CameraModel::from_config(&config);
+        let cam = CameraGeometry::from_config(&config);
         let back =
-            CameraModel::from_projection("x", 640, 360, &cam.projection_row_major()).unwrap();
+            CameraGeometry::from_projection("x", 640, 360, &cam.projection_row_major()).unwrap();
         assert!((back.projection - cam.projection).norm() < 1e-9 * cam.projection.norm());
         assert!((back.pose.centre_m - cam.pose.centre_m).norm() < 1e-12);
         assert!((back.pose.robot_from_optical - cam.pose.robot_from_optical).norm() < 1e-9);
@@ -367,8 +366,8 @@ mod tests {
             .iter()
             .map(|v| -3.0 * v)
             .collect();
-        let neg = CameraModel::from_projection("x", 640, 360, &neg.try_into().unwrap()).unwrap();
+        let neg = CameraGeometry::from_projection("x", 640, 360, &neg.try_into().unwrap()).unwrap();
         assert!((neg.projection - cam.projection).norm() < 1e-9 * cam.projection.norm());
-        assert!(CameraModel::from_projection("x", 640, 360, &[0.0; 12]).is_err());
+        assert!(CameraGeometry::from_projection("x", 640, 360, &[0.0; 12]).is_err());
     }
 }

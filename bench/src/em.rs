@@ -6,9 +6,9 @@
 use ctr_formats::msgs::{EmSample, Header, Pose, PoseStamped};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
-use crate::msgs::{M_PER_MM, pose_mm};
 use crate::scenario::EmConfig;
 use ctr_rng::Rng;
+use ctr_robot::msgs::{M_PER_MM, pose_mm};
 
 /// The frame EM poses are reported in (the tracker is registered to the robot).
 pub const EM_FRAME: &str = "robot";

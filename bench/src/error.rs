@@ -1,5 +1,6 @@
 //! `BenchError`: every error of the bench crate (bad scenarios, unreadable files, the robot
-//! model refusing a request, bad camera projections, JPEG encoding).
+//! model refusing a request, bad camera projections, JPEG encoding). A variant that wraps a
+//! cause does not print it.
 
 use std::path::PathBuf;
 
@@ -20,11 +21,12 @@ pub enum BenchError {
         reason: String,
     },
     /// A file could not be read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
         /// The underlying error.
+        #[source]
         source: std::io::Error,
     },
     /// The robot model or a controller refused a request (e.g. a tube set that does not load).

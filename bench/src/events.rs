@@ -1,8 +1,11 @@
-//! The session events and when they happen: `background_start`, `insertion`,
-//! `calibration_start`, one `calibration_point` per dwell (detail: index, point in mm, dwell
-//! time, as JSON), `calibration_end`, `navigation_start`, `manipulation_start`, `session_end`.
-//! The analyzer segments the session by them.
+//! When the session events ([`ctr_formats::EventKind`]) happen on the bench, and their
+//! details (JSON objects): `background_start` (the scenario name), `insertion` (`q_init`),
+//! `calibration_start` (the number of points), one `calibration_point` per dwell (index, point
+//! in mm, dwell time), `calibration_end`, `navigation_start` (the target in mm),
+//! `manipulation_start` (circle centre and radius in mm), `session_end`. The analyzer segments
+//! the session by them.
 
+use ctr_formats::EventKind;
 use nalgebra::Vector3;
 
 use crate::scenario::Scenario;
@@ -13,8 +16,8 @@ use crate::timeline::Timeline;
 pub struct ScheduledEvent {
     /// Time since the session start (ms).
     pub t_ms: u64,
-    /// Event name.
-    pub name: &'static str,
+    /// The event (its `name` in the file is `kind.name()`).
+    pub kind: EventKind,
     /// Detail (JSON object).
     pub detail: String,
 }
@@ -30,30 +33,30 @@ pub fn schedule(
     calibration_mm: &[Vector3<f64>],
     q_init: &[f64],
 ) -> Vec<ScheduledEvent> {
-    let event = |t_ms, name, detail: String| ScheduledEvent { t_ms, name, detail };
+    let event = |t_ms, kind, detail: String| ScheduledEvent { t_ms, kind, detail };
     let target = Vector3::from(scenario.target_mm);
     let q: Vec<String> = q_init.iter().map(|v| format!("{v:?}")).collect();
     let mut events = vec![
         event(
             0,
-            "background_start",
+            EventKind::BackgroundStart,
             format!("{{\"scenario\": {:?}}}", scenario.name),
         ),
         event(
             timeline.insertion_ms,
-            "insertion",
+            EventKind::Insertion,
             format!("{{\"q_init\": [{}]}}", q.join(", ")),
         ),
         event(
             timeline.calibration_start_ms,
-            "calibration_start",
+            EventKind::CalibrationStart,
             format!("{{\"points\": {}}}", calibration_mm.len()),
         ),
     ];
     for (index, (visit, point)) in timeline.visits.iter().zip(calibration_mm).enumerate() {
         events.push(event(
             visit.arrive_ms,
-            "calibration_point",
+            EventKind::CalibrationPoint,
             format!(
                 "{{\"index\": {index}, \"point_mm\": {}, \"dwell_s\": {:?}}}",
                 json_point(point),
@@ -63,24 +66,24 @@ pub fn schedule(
     }
     events.push(event(
         timeline.calibration_end_ms,
-        "calibration_end",
+        EventKind::CalibrationEnd,
         "{}".into(),
     ));
     events.push(event(
         timeline.navigation_start_ms,
-        "navigation_start",
+        EventKind::NavigationStart,
         format!("{{\"target_mm\": {}}}", json_point(&target)),
     ));
     events.push(event(
         timeline.manipulation_start_ms,
-        "manipulation_start",
+        EventKind::ManipulationStart,
         format!(
             "{{\"center_mm\": {}, \"circle_radius_mm\": {:?}}}",
             json_point(&target),
             scenario.operator.circle_radius_mm
         ),
     ));
-    events.push(event(timeline.end_ms, "session_end", "{}".into()));
+    events.push(event(timeline.end_ms, EventKind::SessionEnd, "{}".into()));
     events.sort_by_key(|e| e.t_ms);
     events
 }

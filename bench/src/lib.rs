@@ -29,11 +29,11 @@
 //! Rendering on its own:
 //!
 //! ```
-//! use ctr_bench::{Backbone, Camera, CameraConfig, Scene};
+//! use ctr_bench::{Backbone, SimCamera, CameraConfig, Scene};
 //! use nalgebra::Vector3;
 //!
 //! let config = CameraConfig { width: 320, height: 180, ..Default::default() };
-//! let camera = Camera::from_config(&config, 7);
+//! let camera = SimCamera::from_config(&config, 7);
 //! let points: Vec<Vector3<f64>> = (0..=40).map(|k| Vector3::new(0.0, 0.0, k as f64)).collect();
 //! let scene = Scene::Robot(Backbone::from_points(&points, &[1.0; 41]));
 //! let frame = camera.render_rgb(&scene);
@@ -50,7 +50,6 @@ pub mod em;
 pub mod error;
 pub mod events;
 pub mod motion;
-pub mod msgs;
 pub mod operator;
 pub mod outputs;
 mod raster;
@@ -60,10 +59,10 @@ pub mod scene;
 pub mod timeline;
 
 pub use bench::{Bench, FrameRequest, Output, Tick};
-pub use camera::{CameraModel, CameraPose, Intrinsics};
+pub use camera::{CameraGeometry, CameraPose, Intrinsics};
 pub use error::{BenchError, Result};
 pub use operator::Operator;
-pub use render::{Camera, RenderSettings, RgbFrame};
+pub use render::{RenderSettings, RgbFrame, SimCamera};
 pub use scenario::{CameraConfig, CameraView, Scenario};
 pub use scene::{Backbone, Scene};
-pub use timeline::{Phase, Timeline};
+pub use timeline::Timeline;

@@ -10,10 +10,10 @@ use std::f64::consts::TAU;
 use ctr_formats::msgs::{Header, OmniState, Point, Pose, Vector3 as MsgVector3};
 use nalgebra::Vector3;
 
-use crate::msgs::M_PER_MM;
-use crate::scenario::{OperatorConfig, Scenario, StylusConfig};
+use crate::scenario::{OperatorConfig, Scenario, StylusMapping};
 use crate::timeline::Timeline;
 use ctr_rng::Rng;
+use ctr_robot::msgs::M_PER_MM;
 
 /// The stylus frame's name.
 pub const STYLUS_FRAME: &str = "stylus";
@@ -28,7 +28,7 @@ pub fn minimum_jerk(t: f64) -> f64 {
 #[derive(Clone, Debug)]
 pub struct Operator {
     config: OperatorConfig,
-    stylus: StylusConfig,
+    stylus: StylusMapping,
     timeline: Timeline,
     home_mm: Vector3<f64>,
     target_mm: Vector3<f64>,
@@ -166,24 +166,12 @@ impl Operator {
 
     /// The mapping: `tip = home + S (stylus - origin)`, `S = diag(scale_xy, scale_xy, scale_z)`.
     pub fn to_tip_mm(&self, stylus_mm: &Vector3<f64>) -> Vector3<f64> {
-        let d = stylus_mm - Vector3::from(self.stylus.origin_mm);
-        self.home_mm
-            + Vector3::new(
-                d.x * self.stylus.scale_xy,
-                d.y * self.stylus.scale_xy,
-                d.z * self.stylus.scale_z,
-            )
+        Vector3::from(self.stylus.tip_mm(self.home_mm.into(), (*stylus_mm).into()))
     }
 
     /// The inverse of [`Operator::to_tip_mm`].
     pub fn to_stylus_mm(&self, tip_mm: &Vector3<f64>) -> Vector3<f64> {
-        let d = tip_mm - self.home_mm;
-        Vector3::from(self.stylus.origin_mm)
-            + Vector3::new(
-                d.x / self.stylus.scale_xy,
-                d.y / self.stylus.scale_xy,
-                d.z / self.stylus.scale_z,
-            )
+        Vector3::from(self.stylus.stylus_mm(self.home_mm.into(), (*tip_mm).into()))
     }
 
     /// Whether the grey button (teleoperation engaged) is held at `t_ms`: from insertion until

@@ -1,20 +1,15 @@
 //! What the bench loop emits: [`Output`] (one variant per topic), [`FrameRequest`] (a frame
-//! to render elsewhere), [`Tick`], and the conversions of the loop's state to messages (joint
-//! commands in SI units, controller steps, the desired shape and backbone as paths).
+//! to render elsewhere), [`Tick`], and [`backbone_path`], the rendered backbone as a path.
+//! (The robot's own values become messages in `ctr_robot::msgs`.)
 
 use ctr_formats::msgs::{
-    CameraCalibration, CameraInfo, ControllerStep, EmSample, Header, JointState, OmniButtonEvent,
+    CameraCalibration, CameraInfo, ControllerStep, EmSample, JointState, OmniButtonEvent,
     OmniState, Path, PointStamped, PoseStamped, SessionEvent, TfMessage,
 };
-use ctr_robot::control::DesiredShape;
-use ctr_robot::{ControllerKind, StepReport};
-use nalgebra::Vector3;
+use ctr_formats::topics::FRAME_ROBOT;
+use ctr_robot::msgs::{path, pose_mm};
 
-use crate::msgs::{M_PER_MM, frame_along, path, pose_mm};
 use crate::scene::{Backbone, Scene};
-
-/// Spacing of the published desired shape (mm).
-const DESIRED_SPACING_MM: f64 = 1.0;
 
 /// A message the bench produced.
 #[derive(Clone, Debug, PartialEq)]
@@ -74,100 +69,13 @@ pub struct Tick {
     pub outputs: Vec<Output>,
 }
 
-/// `sensor_msgs/JointState` of `q` (`l` in m, `a` in rad), velocity by the difference from
-/// the previous 1 ms command (zero without one).
-pub fn joint_state(q: &[f64], previous: Option<&[f64]>, stamp: u64) -> JointState {
-    let n = q.len() / 2;
-    let si = |k: usize, v: f64| if k < n { v * M_PER_MM } else { v };
-    let position: Vec<f64> = q.iter().enumerate().map(|(k, &v)| si(k, v)).collect();
-    let velocity = match previous {
-        Some(prev) => q
-            .iter()
-            .zip(prev)
-            .enumerate()
-            .map(|(k, (a, b))| si(k, a - b) * 1000.0)
-            .collect(),
-        None => vec![0.0; q.len()],
-    };
-    JointState {
-        header: Header::new(stamp, ""),
-        name: (0..2 * n)
-            .map(|k| ctr_robot::limits::joint_name(k, n))
-            .collect(),
-        position,
-        velocity,
-        effort: Vec::new(),
-    }
-}
-
-/// The message of a controller step: errors in m, solve time in s, status = the QP's status
-/// or `dls`.
-pub fn step_message(report: &StepReport, header: Header, waypoint: u32) -> ControllerStep {
-    ControllerStep {
-        header,
-        controller: report.controller.key().into(),
-        waypoint,
-        tip_error: report.tip_error_mm * M_PER_MM,
-        shape_error: report.shape_error_mm * M_PER_MM,
-        fallback: report.fallback,
-        solve_time: report.solve_time.as_secs_f64(),
-        status: report.qp_status.map_or("dls", |s| s.as_str()).into(),
-        dls_iterations: report.dls_iterations,
-    }
-}
-
-/// The message of a step the controller refused: status `error: <reason>`, the robot did not
-/// move, `tip_error` (m) from where it is, shape error NaN.
-pub fn failed_step_message(
-    controller: ControllerKind,
-    reason: &str,
-    tip_error: f64,
-    header: Header,
-    waypoint: u32,
-) -> ControllerStep {
-    ControllerStep {
-        header,
-        controller: controller.key().into(),
-        waypoint,
-        tip_error,
-        shape_error: f64::NAN,
-        fallback: false,
-        solve_time: 0.0,
-        status: format!("error: {reason}"),
-        dls_iterations: 0,
-    }
-}
-
-/// The desired shape so far, resampled every 1 mm of arclength (and its end point), each pose
-/// along the curve's tangent.
-pub fn desired_path(desired: &DesiredShape, stamp: u64) -> Path {
-    let length = desired.length_mm();
-    let count = (length / DESIRED_SPACING_MM).floor() as usize;
-    let mut s: Vec<f64> = (0..=count).map(|k| k as f64 * DESIRED_SPACING_MM).collect();
-    if length - count as f64 * DESIRED_SPACING_MM > 1e-9 {
-        s.push(length);
-    }
-    let points: Vec<Vector3<f64>> = s.iter().map(|&si| desired.point_at(si)).collect();
-    let poses = (0..points.len()).map(|k| {
-        let tangent = if k + 1 < points.len() {
-            points[k + 1] - points[k]
-        } else if k > 0 {
-            points[k] - points[k - 1]
-        } else {
-            Vector3::z()
-        };
-        pose_mm(&points[k], &frame_along(&tangent))
-    });
-    path(stamp, "robot", poses)
-}
-
 /// The backbone as a path (coincident points at tube ends once).
 pub fn backbone_path(b: &Backbone, stamp: u64) -> Path {
     let keep =
         (0..b.len()).filter(|&k| k == 0 || (b.points_mm[k] - b.points_mm[k - 1]).norm() > 1e-9);
     path(
         stamp,
-        "robot",
+        FRAME_ROBOT,
         keep.map(|k| pose_mm(&b.points_mm[k], &b.rotations[k])),
     )
 }

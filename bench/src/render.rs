@@ -1,4 +1,4 @@
-//! `Camera`: a [`CameraModel`] that renders frames. Per camera, once: the phantom background
+//! `SimCamera`: a [`CameraGeometry`] that renders frames. Per camera, once: the phantom background
 //! (see `background.rs`), a table of pixel noise and the metallic shading table. Per frame:
 //! copy the background adding noise read at a random offset of the table, draw the robot's
 //! tubes (outer diameters, metallic grey shading across the tube with a specular highlight
@@ -10,7 +10,7 @@ use ctr_formats::msgs::{CompressedImage, Header};
 use nalgebra::Vector3;
 
 use crate::background::render_background;
-use crate::camera::CameraModel;
+use crate::camera::CameraGeometry;
 use crate::error::{BenchError, Result};
 use crate::raster::{Coverage, pieces, rasterize};
 use crate::scenario::CameraConfig;
@@ -107,11 +107,11 @@ impl RgbFrame {
 
 /// A camera that renders: geometry, settings and the precomputed background and noise.
 /// Cheap to clone (the buffers are shared); `Send + Sync`, so camera worker threads can render
-/// through `&Camera`.
+/// through `&SimCamera`.
 #[derive(Clone, Debug)]
-pub struct Camera {
+pub struct SimCamera {
     /// The geometry.
-    pub model: CameraModel,
+    pub model: CameraGeometry,
     /// How frames look.
     pub settings: RenderSettings,
     background: Arc<[u8]>,
@@ -119,10 +119,10 @@ pub struct Camera {
     shading: Arc<[[u8; 3]; 256]>,
 }
 
-impl Camera {
+impl SimCamera {
     /// A camera with `model` and `settings`; precomputes the background (tens of ms at
     /// 1920x1080).
-    pub fn new(model: CameraModel, settings: RenderSettings) -> Self {
+    pub fn new(model: CameraGeometry, settings: RenderSettings) -> Self {
         let background = render_background(&model, settings.seed, settings.clutter_count).into();
         let mut rng = Rng::new(settings.seed, 0x4015E);
         let sigma = settings.noise_sigma_levels;
@@ -143,7 +143,7 @@ impl Camera {
     /// index mixed).
     pub fn from_config(config: &CameraConfig, seed: u64) -> Self {
         Self::new(
-            CameraModel::from_config(config),
+            CameraGeometry::from_config(config),
             RenderSettings::from_config(config, seed),
         )
     }
@@ -160,7 +160,7 @@ impl Camera {
         height: u32,
         projection: &[f64; 12],
     ) -> Result<Self> {
-        let model = CameraModel::from_projection(name, width, height, projection)?;
+        let model = CameraGeometry::from_projection(name, width, height, projection)?;
         let seed = ctr_rng::fnv1a64(name.as_bytes());
         Ok(Self::new(
             model,
@@ -196,7 +196,7 @@ impl Camera {
             .to_jpeg(self.settings.jpeg_quality, &self.model.name)
     }
 
-    /// [`Camera::render_jpeg`] as a `CompressedImage` stamped `stamp_nanos` in the optical
+    /// [`SimCamera::render_jpeg`] as a `CompressedImage` stamped `stamp_nanos` in the optical
     /// frame.
     ///
     /// # Errors

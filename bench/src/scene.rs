@@ -109,7 +109,7 @@ impl Backbone {
                 d.normalize()
             })
             .collect();
-        let rotations = tangents.iter().map(crate::msgs::frame_along).collect();
+        let rotations = tangents.iter().map(ctr_robot::msgs::frame_along).collect();
         Self {
             s_mm,
             points_mm,

@@ -1,32 +1,16 @@
 //! The session's schedule on the bench's 1 ms tick: background (robot not inserted),
 //! insertion and settle, calibration (travel to each point, dwell, return), homing (joint
 //! space back to `q_init`), navigation (move, hold), manipulation (lead-in, circle), end.
-//! Durations from the scenario are rounded to whole ms.
+//! Durations from the scenario are rounded to whole ms. The phases are the file format's
+//! ([`ctr_formats::Phase`]); [`Timeline::phase`] never gives [`Phase::Session`].
+
+use ctr_formats::Phase;
 
 use crate::scenario::Scenario;
 
 /// Milliseconds from seconds (rounded).
 pub(crate) fn ms(seconds: f64) -> u64 {
     (seconds * 1000.0).round().max(0.0) as u64
-}
-
-/// A phase of the session.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Phase {
-    /// Before insertion: the robot is not in view.
-    Background,
-    /// Inserted at `q_init`, teleoperation engaged, the operator holds still.
-    Settle,
-    /// Visiting the calibration points.
-    Calibration,
-    /// Driving the joints back to `q_init` (no controller steps).
-    Homing,
-    /// Moving to the target, then holding.
-    Navigation,
-    /// Lead-in and circle around the target.
-    Manipulation,
-    /// At or after the session end.
-    Ended,
 }
 
 /// One calibration visit: the tip dwells at the point during `[arrive_ms, depart_ms)`.
@@ -103,7 +87,7 @@ impl Timeline {
         }
     }
 
-    /// The phase at `t_ms`.
+    /// The phase at `t_ms` (one of the bench's phases, never [`Phase::Session`]).
     pub fn phase(&self, t_ms: u64) -> Phase {
         if t_ms >= self.end_ms {
             Phase::Ended
@@ -134,7 +118,7 @@ impl Timeline {
         match self.phase(t_ms) {
             Phase::Settle | Phase::Calibration => Some(self.insertion_ms),
             Phase::Navigation | Phase::Manipulation => Some(self.navigation_start_ms),
-            Phase::Background | Phase::Homing | Phase::Ended => None,
+            Phase::Background | Phase::Homing | Phase::Ended | Phase::Session => None,
         }
     }
 }

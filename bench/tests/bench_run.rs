@@ -1,6 +1,5 @@
 //! Running the bench: output rates, stamps, events, controller tracking, and frames that show
 //! the robot where the model puts it.
-#![allow(clippy::unwrap_used)]
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -292,7 +291,7 @@ fn benches_and_cameras_can_move_to_other_threads() {
     fn send<T: Send>() {}
     fn sync<T: Send + Sync>() {}
     send::<Bench>();
-    sync::<ctr_bench::Camera>();
+    sync::<ctr_bench::SimCamera>();
     sync::<ctr_bench::FrameRequest>();
 }
 

@@ -1,8 +1,7 @@
 //! Camera geometry: closed-form projections, the pixel-centre convention, messages, and a
 //! recorded projection reproducing the camera.
-#![allow(clippy::unwrap_used)]
 
-use ctr_bench::{Camera, CameraConfig, CameraModel, CameraView, Scenario};
+use ctr_bench::{CameraConfig, CameraGeometry, CameraView, Scenario, SimCamera};
 use nalgebra::Vector3;
 
 fn config(view: CameraView) -> CameraConfig {
@@ -25,7 +24,7 @@ fn points_on_the_optical_axis_map_to_the_principal_point() {
         cfg.pan_deg = 3.0;
         cfg.tilt_deg = -2.0;
         cfg.roll_deg = 5.0;
-        let cam = CameraModel::from_config(&cfg);
+        let cam = CameraGeometry::from_config(&cfg);
         // Pixel-centre convention: the image centre of a 640x360 image is (319.5, 179.5).
         let centre = (319.5, 179.5);
         assert_eq!((cam.intrinsics.cx_px, cam.intrinsics.cy_px), centre);
@@ -46,9 +45,9 @@ fn points_on_the_optical_axis_map_to_the_principal_point() {
 #[test]
 fn image_axes_follow_the_views() {
     let f = 640.0 * 300.0 / 120.0;
-    let yz = CameraModel::from_config(&config(CameraView::Yz));
+    let yz = CameraGeometry::from_config(&config(CameraView::Yz));
     assert_eq!(yz.intrinsics.fx_px, f);
-    let at = |cam: &CameraModel, p: [f64; 3]| cam.project_mm(&Vector3::from(p)).unwrap();
+    let at = |cam: &CameraGeometry, p: [f64; 3]| cam.project_mm(&Vector3::from(p)).unwrap();
     // In the look-at plane (x = 0 for cam_yz): u = cx + f dz / d, v = cy + f dy / d.
     assert!(close(
         at(&yz, [0.0, 0.0, 45.0]),
@@ -66,7 +65,7 @@ fn image_axes_follow_the_views() {
         (319.5 + f * 10.0 / 270.0, 179.5),
         1e-9
     ));
-    let xz = CameraModel::from_config(&config(CameraView::Xz));
+    let xz = CameraGeometry::from_config(&config(CameraView::Xz));
     // cam_xz: image down is -x.
     assert!(close(
         at(&xz, [-6.0, 0.0, 35.0]),
@@ -84,7 +83,7 @@ fn image_axes_follow_the_views() {
 fn the_insertion_point_the_workspace_and_targets_are_in_view() {
     let scenario = Scenario::default();
     for cfg in &scenario.cameras {
-        let cam = CameraModel::from_config(cfg);
+        let cam = CameraGeometry::from_config(cfg);
         let base = cam.project_mm(&Vector3::zeros()).unwrap();
         assert!(cam.in_image(base.0, base.1));
         assert!(
@@ -106,7 +105,7 @@ fn the_insertion_point_the_workspace_and_targets_are_in_view() {
 
 #[test]
 fn messages_carry_the_camera() {
-    let cam = CameraModel::from_config(&config(CameraView::Yz));
+    let cam = CameraGeometry::from_config(&config(CameraView::Yz));
     let info = cam.camera_info(5);
     assert_eq!((info.width, info.height), (640, 360));
     assert_eq!(info.header.frame_id, "cam_yz_optical");
@@ -138,16 +137,17 @@ fn messages_carry_the_camera() {
 
 #[test]
 fn a_camera_from_a_recorded_projection_projects_and_sizes_the_same() {
-    let cam = Camera::from_config(&config(CameraView::Xz), 3);
+    let cam = SimCamera::from_config(&config(CameraView::Xz), 3);
     let cal = cam.model.calibration(0);
-    let back = Camera::from_projection("cam_xz", cal.width, cal.height, &cal.projection).unwrap();
+    let back =
+        SimCamera::from_projection("cam_xz", cal.width, cal.height, &cal.projection).unwrap();
     let p = Vector3::new(3.0, -4.0, 60.0);
     assert!(close(
         back.model.project_mm(&p).unwrap(),
         cam.model.project_mm(&p).unwrap(),
         1e-6
     ));
-    let r = |c: &Camera| c.model.pixel_radius(&p, &Vector3::z(), 1.0).unwrap();
+    let r = |c: &SimCamera| c.model.pixel_radius(&p, &Vector3::z(), 1.0).unwrap();
     assert!((r(&back) - r(&cam)).abs() < 1e-6);
     // About f * 1 mm / depth.
     let expected = cam.model.intrinsics.fx_px / (300.0 + 4.0); // f * 1 mm / depth (camera at +y)
@@ -156,5 +156,5 @@ fn a_camera_from_a_recorded_projection_projects_and_sizes_the_same() {
         "{} vs {expected}",
         r(&cam)
     );
-    assert!(Camera::from_projection("bad", 10, 10, &[1.0; 12]).is_err());
+    assert!(SimCamera::from_projection("bad", 10, 10, &[1.0; 12]).is_err());
 }

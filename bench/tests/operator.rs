@@ -1,8 +1,8 @@
 //! The operator model: the phases' plan, the mapping 1:5 in x-y and 1:1 in z, reaching the
 //! target in navigation and drawing the circle in manipulation.
-#![allow(clippy::unwrap_used)]
 
-use ctr_bench::{Operator, Phase, Scenario, Timeline};
+use ctr_bench::{Operator, Scenario, Timeline};
+use ctr_formats::Phase;
 use nalgebra::Vector3;
 
 fn operator(scenario: &Scenario) -> Operator {

@@ -1,13 +1,12 @@
 //! Rendered frames: the true centerline is drawn in the robot's colours, pixels far from the
 //! robot are background, the robot's base region is free of clutter, frames are deterministic
 //! and the JPEG decodes to the camera's size.
-#![allow(clippy::unwrap_used)]
 
-use ctr_bench::{Backbone, Camera, CameraConfig, CameraView, RgbFrame, Scene};
+use ctr_bench::{Backbone, CameraConfig, CameraView, RgbFrame, Scene, SimCamera};
 use ctr_robot::{Model, TubeSet};
 use nalgebra::Vector3;
 
-fn camera(view: CameraView, clutter: u32) -> Camera {
+fn camera(view: CameraView, clutter: u32) -> SimCamera {
     let cfg = CameraConfig {
         view,
         width: 640,
@@ -15,7 +14,7 @@ fn camera(view: CameraView, clutter: u32) -> Camera {
         clutter_count: clutter,
         ..CameraConfig::default()
     };
-    Camera::from_config(&cfg, 11)
+    SimCamera::from_config(&cfg, 11)
 }
 
 fn robot(q: &[f64]) -> Backbone {
@@ -23,7 +22,7 @@ fn robot(q: &[f64]) -> Backbone {
     Backbone::from_model(&model, q, None, 1.0).unwrap().0
 }
 
-fn background_pixel(cam: &Camera, x: u32, y: u32) -> [u8; 3] {
+fn background_pixel(cam: &SimCamera, x: u32, y: u32) -> [u8; 3] {
     let i = ((y * cam.model.width + x) * 3) as usize;
     let bg = cam.background_rgb();
     [bg[i], bg[i + 1], bg[i + 2]]

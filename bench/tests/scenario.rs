@@ -1,5 +1,4 @@
 //! Scenario files: defaults, the bundled scenarios, and errors that name the field.
-#![allow(clippy::unwrap_used)]
 
 use std::path::PathBuf;
 

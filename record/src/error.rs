@@ -1,4 +1,6 @@
 //! `RecordError`: what can go wrong while recording, each variant naming what it concerns.
+//! A variant that wraps a cause does not print it (`{:#}` and `ctr_formats::error_chain` do), and
+//! settings are named as the library's fields, never as command-line flags.
 
 use std::path::PathBuf;
 
@@ -31,28 +33,36 @@ pub enum RecordError {
         index: usize,
     },
     /// Encoding a message to CDR failed.
-    #[error("encoding a message for {topic}: {reason}")]
+    #[error("encoding a message for {topic}")]
     Encode {
         /// The topic.
         topic: String,
-        /// What failed.
-        reason: String,
+        /// The encoder's error.
+        #[source]
+        source: ctr_formats::FormatsError,
     },
     /// A file could not be read.
-    #[error("{}: {source}", path.display())]
+    #[error("cannot read {}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
         /// The I/O error.
+        #[source]
         source: std::io::Error,
     },
     /// A setting is out of range.
-    #[error("bad setting `{field}`: {reason}")]
+    #[error("setting {setting}: {reason}")]
     BadSetting {
-        /// The setting.
-        field: String,
+        /// The setting (a field of the request or of the pipeline settings).
+        setting: String,
         /// Why.
         reason: String,
+    },
+    /// The output file exists and the request does not allow replacing it.
+    #[error("{} exists", path.display())]
+    OutputExists {
+        /// The file.
+        path: PathBuf,
     },
     /// A pipeline thread panicked (a bug); the file is finished with what was written.
     #[error("the {0} thread stopped unexpectedly")]
@@ -61,3 +71,21 @@ pub enum RecordError {
 
 /// Result alias for the recorder.
 pub type Result<T, E = RecordError> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_cause_is_printed_once() {
+        let err = RecordError::Io {
+            path: "/x/s.toml".into(),
+            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
+        };
+        assert_eq!(err.to_string(), "cannot read /x/s.toml");
+        assert_eq!(
+            ctr_formats::error_chain(&err),
+            "cannot read /x/s.toml: no such file"
+        );
+    }
+}

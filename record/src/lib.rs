@@ -7,11 +7,11 @@
 //! the simulated phantom bench (`ctr_bench`) through the same pipeline.
 //!
 //! ```no_run
-//! use ctr_record::{SimSession, SimArgs, StopSignal};
-//! let session = SimSession::new(SimArgs {
+//! use ctr_record::{SimSession, SimRequest, StopSignal};
+//! let session = SimSession::new(SimRequest {
 //!     scenario: "sample_logs/scenarios/target1.toml".into(),
 //!     out: "/tmp/target1.mcap".into(),
-//!     ..SimArgs::default()
+//!     ..SimRequest::default()
 //! })?;
 //! let report = session.run(&StopSignal::new(), |_snapshot, _session_s| {})?;
 //! println!("{} messages", report.snapshot.channels.iter().map(|c| c.written).sum::<u64>());
@@ -33,5 +33,5 @@ pub use clock::Clock;
 pub use error::{RecordError, Result};
 pub use pipeline::{PipelineSettings, Recorder, RecordingReport, Snapshot};
 pub use queue::Overflow;
-pub use session::{SimArgs, SimSession};
+pub use session::{SimRequest, SimSession};
 pub use source::{ChannelSpec, Publisher, Source, StopSignal};

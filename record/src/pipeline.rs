@@ -8,6 +8,7 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
+use std::thread::{Scope, ScopedJoinHandle};
 use std::time::{Duration, Instant};
 
 use ctr_formats::{ChannelId, RecordingStats, SessionWriter, WriteSettings};
@@ -108,7 +109,7 @@ impl Recorder {
     pub fn create(path: &Path, settings: PipelineSettings, clock: Clock) -> Result<Self> {
         if settings.chunk_interval.is_zero() {
             return Err(RecordError::BadSetting {
-                field: "chunk_interval".into(),
+                setting: "chunk_interval".into(),
                 reason: "must be positive".into(),
             });
         }
@@ -213,6 +214,11 @@ impl Recorder {
 
     /// Run every source on its own thread and write until all have finished (or `stop` is
     /// raised and they have wound down), then finish the file with the recording statistics.
+    ///
+    /// # Errors
+    ///
+    /// A failure to write the file (the sources are stopped first). A failing source is not
+    /// an error: it ends the session and is listed in [`RecordingReport::source_errors`].
     pub fn run(
         mut self,
         stop: &StopSignal,
@@ -221,103 +227,87 @@ impl Recorder {
         let start = Instant::now();
         let mut sources = std::mem::take(&mut self.sources);
         let queues: Vec<Arc<Queue>> = sources.iter().map(|s| Arc::clone(&s.queue)).collect();
+        let (written, source_errors) = std::thread::scope(|scope| {
+            let threads = spawn_sources(scope, &mut sources, stop);
+            let written = self.write_until_done(&queues, stop, start, &mut progress);
+            (written, join_sources(threads))
+        });
+        let chunks = written?;
+        let snapshot = self.snapshot(start, chunks);
+        let path = self.finish(&snapshot)?;
+        progress(&snapshot);
+        Ok(RecordingReport {
+            path,
+            snapshot,
+            source_errors,
+            stopped: stop.is_stopped(),
+        })
+    }
+
+    /// The writer's loop: drains the queues in log-time order into the file, closes a chunk
+    /// every `chunk_interval` and reports progress, until every source is done. Returns the
+    /// number of chunks closed, or the first write error (after which the sources are stopped
+    /// and the queues drained without writing).
+    fn write_until_done(
+        &mut self,
+        queues: &[Arc<Queue>],
+        stop: &StopSignal,
+        start: Instant,
+        progress: &mut impl FnMut(&Snapshot),
+    ) -> Result<u64> {
         let mut write_error: Option<RecordError> = None;
         let mut chunks = 0u64;
-        let mut source_errors = Vec::new();
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = sources
-                .iter_mut()
-                .map(|reg| {
-                    let source_stop = stop.clone();
-                    let name = reg.source.name().to_owned();
-                    let queue = Arc::clone(&reg.queue);
-                    let spawned = std::thread::Builder::new().name(name.clone()).spawn_scoped(
-                        scope,
-                        move || {
-                            let result = reg.source.run(&mut reg.publisher, &source_stop);
-                            if result.is_err() {
-                                // One failing device ends the session; the others wind down.
-                                source_stop.stop();
-                            }
-                            reg.queue.close();
-                            result
-                        },
-                    );
-                    if spawned.is_err() {
-                        stop.stop();
-                        queue.close();
-                    }
-                    (name, spawned)
-                })
-                .collect();
-            let mut batch: Vec<Encoded> = Vec::new();
-            let mut last_chunk = Instant::now();
-            let mut last_progress = Instant::now();
-            loop {
-                self.doorbell.wait(Duration::from_millis(20));
-                // Done is checked before draining so nothing queued after the check is missed.
-                let all_done = queues.iter().all(|q| q.is_done());
-                for q in &queues {
-                    q.drain_into(&mut batch);
-                }
-                batch.sort_by_key(|m| m.log_time_nanos);
-                for m in batch.drain(..) {
-                    if write_error.is_some() {
-                        continue;
-                    }
-                    let id = self.channels[m.channel].1;
-                    match self.writer.write_encoded(
-                        id,
-                        m.log_time_nanos,
-                        m.publish_time_nanos,
-                        &m.data,
-                    ) {
-                        Ok(()) => {
-                            let c = &self.counters[m.channel];
-                            bump(&c.written, 1);
-                            bump(&c.bytes, m.data.len() as u64);
-                        }
-                        Err(e) => {
-                            write_error = Some(e.into());
-                            stop.stop();
-                        }
-                    }
-                }
-                if write_error.is_none() && last_chunk.elapsed() >= self.settings.chunk_interval {
-                    match self.writer.end_chunk() {
-                        Ok(()) => chunks += 1,
-                        Err(e) => {
-                            write_error = Some(e.into());
-                            stop.stop();
-                        }
-                    }
-                    last_chunk = Instant::now();
-                }
-                if last_progress.elapsed() >= self.settings.progress_interval {
-                    progress(&self.snapshot(start, chunks));
-                    last_progress = Instant::now();
-                }
-                if all_done {
-                    break;
-                }
+        let mut batch: Vec<Encoded> = Vec::new();
+        let mut last_chunk = Instant::now();
+        let mut last_progress = Instant::now();
+        loop {
+            self.doorbell.wait(Duration::from_millis(20));
+            // Done is checked before draining so nothing queued after the check is missed.
+            let all_done = queues.iter().all(|q| q.is_done());
+            for q in queues {
+                q.drain_into(&mut batch);
             }
-            for (name, handle) in handles {
-                match handle {
-                    Err(e) => {
-                        source_errors.push(format!("{name}: could not start its thread: {e}"))
-                    }
-                    Ok(h) => match h.join() {
-                        Ok(Ok(())) => {}
-                        Ok(Err(e)) => source_errors.push(e.to_string()),
-                        Err(_) => source_errors.push(RecordError::ThreadPanicked(name).to_string()),
-                    },
-                }
+            batch.sort_by_key(|m| m.log_time_nanos);
+            if write_error.is_none() {
+                write_error = self.write_batch(&batch).err();
             }
-        });
-        if let Some(e) = write_error {
-            return Err(e);
+            batch.clear();
+            if write_error.is_none() && last_chunk.elapsed() >= self.settings.chunk_interval {
+                match self.writer.end_chunk() {
+                    Ok(()) => chunks += 1,
+                    Err(e) => write_error = Some(e.into()),
+                }
+                last_chunk = Instant::now();
+            }
+            if write_error.is_some() {
+                stop.stop();
+            }
+            if last_progress.elapsed() >= self.settings.progress_interval {
+                progress(&self.snapshot(start, chunks));
+                last_progress = Instant::now();
+            }
+            if all_done {
+                break;
+            }
         }
-        let snapshot = self.snapshot(start, chunks);
+        write_error.map_or(Ok(chunks), Err)
+    }
+
+    /// Writes `batch` (sorted by log time) and counts it; stops at the first error.
+    fn write_batch(&mut self, batch: &[Encoded]) -> Result<()> {
+        for m in batch {
+            let id = self.channels[m.channel].1;
+            self.writer
+                .write_encoded(id, m.log_time_nanos, m.publish_time_nanos, &m.data)?;
+            let c = &self.counters[m.channel];
+            bump(&c.written, 1);
+            bump(&c.bytes, m.data.len() as u64);
+        }
+        Ok(())
+    }
+
+    /// Writes the recording statistics of `snapshot` and finishes the file; returns its path.
+    fn finish(mut self, snapshot: &Snapshot) -> Result<PathBuf> {
         let mut stats = RecordingStats::default();
         for ch in &snapshot.channels {
             stats.record(&ch.topic, ch.written, ch.dropped);
@@ -325,12 +315,62 @@ impl Recorder {
         self.writer
             .write_metadata(ctr_formats::RECORDING_STATS, &stats.to_entries())?;
         self.writer.finish()?;
-        progress(&snapshot);
-        Ok(RecordingReport {
-            path: self.path,
-            snapshot,
-            source_errors,
-            stopped: stop.is_stopped(),
-        })
+        Ok(self.path)
     }
+}
+
+/// A source's thread: its name and handle (or why it could not start).
+type SourceThread<'scope> = (
+    String,
+    std::io::Result<ScopedJoinHandle<'scope, Result<()>>>,
+);
+
+/// Starts each source on its own named thread. A source that fails (or whose thread cannot
+/// start) raises `stop`, so the others wind down; each closes its queue when it returns.
+fn spawn_sources<'scope, 'env>(
+    scope: &'scope Scope<'scope, 'env>,
+    sources: &'scope mut [Registered],
+    stop: &'env StopSignal,
+) -> Vec<SourceThread<'scope>> {
+    sources
+        .iter_mut()
+        .map(|reg| {
+            let source_stop = stop.clone();
+            let name = reg.source.name().to_owned();
+            let queue = Arc::clone(&reg.queue);
+            let spawned =
+                std::thread::Builder::new()
+                    .name(name.clone())
+                    .spawn_scoped(scope, move || {
+                        let result = reg.source.run(&mut reg.publisher, &source_stop);
+                        if result.is_err() {
+                            // One failing device ends the session; the others wind down.
+                            source_stop.stop();
+                        }
+                        reg.queue.close();
+                        result
+                    });
+            if spawned.is_err() {
+                stop.stop();
+                queue.close();
+            }
+            (name, spawned)
+        })
+        .collect()
+}
+
+/// Waits for every source and lists the errors of those that failed (with their causes).
+fn join_sources(threads: Vec<SourceThread<'_>>) -> Vec<String> {
+    let mut errors = Vec::new();
+    for (name, handle) in threads {
+        match handle {
+            Err(e) => errors.push(format!("{name}: could not start its thread: {e}")),
+            Ok(h) => match h.join() {
+                Ok(Ok(())) => {}
+                Ok(Err(e)) => errors.push(ctr_formats::error_chain(&e)),
+                Err(_) => errors.push(RecordError::ThreadPanicked(name).to_string()),
+            },
+        }
+    }
+    errors
 }

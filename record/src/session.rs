@@ -1,4 +1,4 @@
-//! A simulated session, from its arguments to the finished file: the scenario, tube set and
+//! A simulated session, from its request ([`SimRequest`]) to the finished file: the scenario, tube set and
 //! controller settings are loaded and checked first, then the output file is created (so an
 //! unwritable path fails before any device starts), the metadata is written, and the bench
 //! runs through the recording pipeline.
@@ -18,9 +18,10 @@ use crate::pipeline::{PipelineSettings, Recorder, RecordingReport, Snapshot};
 use crate::sim::{SimProgress, bench_sources};
 use crate::source::StopSignal;
 
-/// What `ctr-record sim` was asked to do, before any checking.
+/// What a simulated session is asked to do (the options of `ctr-record sim`), before any
+/// checking.
 #[derive(Debug, Clone)]
-pub struct SimArgs {
+pub struct SimRequest {
     /// Scenario TOML file.
     pub scenario: PathBuf,
     /// Output MCAP file.
@@ -41,7 +42,7 @@ pub struct SimArgs {
     pub force: bool,
 }
 
-impl Default for SimArgs {
+impl Default for SimRequest {
     fn default() -> Self {
         Self {
             scenario: PathBuf::new(),
@@ -60,7 +61,7 @@ impl Default for SimArgs {
 /// A checked simulated session, ready to run.
 #[derive(Debug)]
 pub struct SimSession {
-    args: SimArgs,
+    request: SimRequest,
     scenario: Scenario,
     scenario_text: String,
     tube_set: TubeSet,
@@ -76,58 +77,74 @@ fn read_text(path: &Path) -> Result<String> {
     })
 }
 
+/// The controller settings TOML file at `path`.
+fn load_settings(path: &Path) -> Result<ControllerSettings> {
+    let text = read_text(path)?;
+    toml::from_str::<ControllerSettings>(&text).map_err(|e| RecordError::BadSetting {
+        setting: "settings".into(),
+        reason: format!("{}: {}", path.display(), e.to_string().trim_end()),
+    })
+}
+
+/// The session cut (ns), if any: `duration_s` must be a positive number of seconds.
+fn duration_nanos(duration_s: Option<f64>) -> Result<Option<u64>> {
+    match duration_s {
+        None => Ok(None),
+        Some(s) if s.is_finite() && s > 0.0 => Ok(Some((s * 1e9) as u64)),
+        Some(s) => Err(RecordError::BadSetting {
+            setting: "duration_s".into(),
+            reason: format!("{s} is not a positive number of seconds"),
+        }),
+    }
+}
+
+/// The output file must be named, and may exist only if it is to be replaced.
+fn check_output(out: &Path, force: bool) -> Result<()> {
+    if out.as_os_str().is_empty() {
+        return Err(RecordError::BadSetting {
+            setting: "out".into(),
+            reason: "is empty".into(),
+        });
+    }
+    if out.exists() && !force {
+        return Err(RecordError::OutputExists {
+            path: out.to_owned(),
+        });
+    }
+    Ok(())
+}
+
 impl SimSession {
     /// Load and check everything the session needs; no file is written yet.
-    pub fn new(args: SimArgs) -> Result<Self> {
-        let scenario_text = read_text(&args.scenario)?;
-        let origin = args.scenario.display().to_string();
+    ///
+    /// # Errors
+    ///
+    /// An unreadable file ([`RecordError::Io`]), a bad scenario or tube set, controller
+    /// settings that do not parse or validate ([`RecordError::BadSetting`] `settings`), a bad
+    /// `duration_s` or an empty `out` ([`RecordError::BadSetting`]), an existing `out` without
+    /// `force` ([`RecordError::OutputExists`]), bad write settings.
+    pub fn new(request: SimRequest) -> Result<Self> {
+        let scenario_text = read_text(&request.scenario)?;
+        let origin = request.scenario.display().to_string();
         let scenario = Scenario::from_toml_str(&scenario_text, &origin)?;
-        let tube_spec = args
+        let tube_spec = request
             .tube_set
             .clone()
             .unwrap_or_else(|| scenario.tube_set.clone());
         let tube_set = TubeSet::load(&tube_spec)?;
-        let settings = match &args.settings {
-            Some(path) => {
-                let text = read_text(path)?;
-                toml::from_str::<ControllerSettings>(&text).map_err(|e| {
-                    RecordError::BadSetting {
-                        field: format!("--settings {}", path.display()),
-                        reason: e.to_string(),
-                    }
-                })?
-            }
+        let settings = match &request.settings {
+            Some(path) => load_settings(path)?,
             None => ControllerSettings::paper(&tube_set.name, tube_set.len()),
         };
         settings.validate(tube_set.len())?;
-        let duration_nanos = match args.duration_s {
-            None => None,
-            Some(s) if s.is_finite() && s > 0.0 => Some((s * 1e9) as u64),
-            Some(s) => {
-                return Err(RecordError::BadSetting {
-                    field: "--duration".into(),
-                    reason: format!("{s} is not a positive number of seconds"),
-                });
-            }
-        };
-        if args.out.as_os_str().is_empty() {
-            return Err(RecordError::BadSetting {
-                field: "--out".into(),
-                reason: "is empty".into(),
-            });
-        }
-        if args.out.exists() && !args.force {
-            return Err(RecordError::BadSetting {
-                field: "--out".into(),
-                reason: format!("{} exists; pass --force to replace it", args.out.display()),
-            });
-        }
-        args.write.validate()?;
+        let duration_nanos = duration_nanos(request.duration_s)?;
+        check_output(&request.out, request.force)?;
+        request.write.validate()?;
         // The bench is simulated hardware: building it checks the scenario against the robot
         // (q_init in the limits, cameras) but starts nothing.
-        let bench = Bench::new(&scenario, &tube_set, args.controller, settings.clone())?;
+        let bench = Bench::new(&scenario, &tube_set, request.controller, settings.clone())?;
         Ok(Self {
-            args,
+            request,
             scenario,
             scenario_text,
             tube_set,
@@ -145,8 +162,8 @@ impl SimSession {
 
     fn metadata(&self, start_nanos: u64, clock: &Clock) -> Result<SessionMetadata> {
         let settings = toml::to_string(&self.settings).map_err(|e| RecordError::BadSetting {
-            field: "controller settings".into(),
-            reason: e.to_string(),
+            setting: "settings".into(),
+            reason: format!("cannot be written as TOML: {e}"),
         })?;
         Ok(SessionMetadata {
             session_id: format!("{}-{}", self.scenario.name, start_nanos / 1_000_000),
@@ -156,7 +173,7 @@ impl SimSession {
                 let [x, y, z] = self.scenario.target_mm;
                 format!("[{x}, {y}, {z}] mm (robot frame)")
             },
-            controller: self.args.controller.key().into(),
+            controller: self.request.controller.key().into(),
             controller_settings: settings,
             tube_set: self.tube_set.to_toml(),
             software_version: format!("ctr-record {}", env!("CARGO_PKG_VERSION")),
@@ -168,24 +185,24 @@ impl SimSession {
         })
     }
 
-    /// Record the session into `args.out`. `progress` gets the pipeline's counters and the
+    /// Record the session into `out` of the request. `progress` gets the pipeline's counters and the
     /// session time reached (s) about twice a second.
     pub fn run(
         self,
         stop: &StopSignal,
         mut progress: impl FnMut(&Snapshot, f64),
     ) -> Result<RecordingReport> {
-        let clock = if self.args.realtime {
+        let clock = if self.request.realtime {
             Clock::wall()
         } else {
             Clock::simulated()
         };
         let settings = PipelineSettings {
-            write: self.args.write.clone(),
+            write: self.request.write.clone(),
             ..PipelineSettings::default()
         };
         // The file first: an unwritable path fails before the bench starts.
-        let mut recorder = Recorder::create(&self.args.out, settings, clock.clone())?;
+        let mut recorder = Recorder::create(&self.request.out, settings, clock.clone())?;
         let start_nanos = system_now_nanos();
         let metadata = self.metadata(start_nanos, &clock)?;
         recorder.write_metadata(ctr_formats::SESSION_METADATA, &metadata.to_entries())?;
@@ -203,7 +220,7 @@ impl SimSession {
         let (bench_source, cameras) = bench_sources(
             self.bench,
             start_nanos,
-            self.args.realtime,
+            self.request.realtime,
             self.duration_nanos,
             Arc::clone(&sim_progress),
         );

@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::time::{Duration, Instant};
 
-use ctr_bench::{Bench, Camera, FrameRequest, Output};
+use ctr_bench::{Bench, FrameRequest, Output, SimCamera};
 use ctr_formats::msgs::{
     CameraCalibration, CameraInfo, CompressedImage, ControllerStep, EmSample, Header, JointState,
     OmniButtonEvent, OmniState, Path, PointStamped, PoseStamped, SessionEvent, TfMessage,
@@ -60,7 +60,7 @@ pub struct BenchSource {
 /// One camera's renderer.
 pub struct CameraSource {
     name: String,
-    camera: Camera,
+    camera: SimCamera,
     requests: Receiver<FrameRequest>,
     late_frames: Arc<AtomicU64>,
     realtime: bool,

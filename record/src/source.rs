@@ -125,9 +125,9 @@ impl Publisher {
             });
         };
         let mut data = Vec::with_capacity(self.last_len + 64);
-        ctr_formats::encode_into(msg, &mut data).map_err(|e| RecordError::Encode {
+        ctr_formats::encode_into(msg, &mut data).map_err(|source| RecordError::Encode {
             topic: topic.clone(),
-            reason: e.to_string(),
+            source,
         })?;
         self.last_len = data.len();
         Ok(self.push(index, *channel, publish_time_nanos, data))

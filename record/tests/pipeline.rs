@@ -1,7 +1,6 @@
 //! The recording pipeline with synthetic sources: every message reaches the file with
 //! contiguous sequence numbers, drops are counted and stored, a stop signal finishes the file,
 //! and an unwritable path fails before any source starts.
-#![allow(clippy::unwrap_used)]
 
 use std::collections::BTreeMap;
 use std::time::Duration;

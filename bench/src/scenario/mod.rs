@@ -2,7 +2,11 @@
 //! rate, stylus mapping, phases, operator, EM tracker, cameras, target). Every table and key is
 //! optional; the defaults below make a complete session. Loading (`Scenario::load`,
 //! `Scenario::from_toml_str`) rejects unknown keys and names the offending key path in errors;
-//! [`Scenario::validate`] checks the values.
+//! [`Scenario::validate`] checks the values. The `[stylus]` table is
+//! [`ctr_formats::StylusMapping`], and the defaults a session's reader needs too (initial
+//! joints, target, controller rates) are `ctr_formats::scenario`'s constants: the session
+//! metadata carries this file's text, and `ctr_formats::RecordedScenario` reads those values
+//! back from it with the same defaults.
 //!
 //! Units: mm and rad for joint values (`q_init`), mm for positions in the robot frame, seconds
 //! for durations (rounded to the bench's 1 ms tick), Hz for rates, 8-bit grey levels for pixel
@@ -22,21 +26,21 @@ use crate::error::{BenchError, Result};
 pub use camera::{CameraConfig, CameraView};
 use ctr_robot::toml_errors::{locate_error, toml_reason};
 
-/// The default initial joint values `[l1, l2, l3, a1, a2, a3]` (mm, rad): the paper's Section V.
-pub const DEFAULT_Q_INIT: [f64; 6] = [45.0, 35.0, 25.0, 0.0, 0.0, 0.0];
-
-/// The default target (robot frame, mm): reachable by tube set 1 from [`DEFAULT_Q_INIT`]
-/// (the target of `sample_logs/scenarios/target1.toml`).
-pub const DEFAULT_TARGET_MM: [f64; 3] = [7.0, -9.0, 62.0];
+// The defaults that a session file's reader needs too (the initial joints, the target, the
+// controller rates, the stylus mapping) are defined once, beside the recorded scenario's view.
+pub use ctr_formats::scenario::{
+    DEFAULT_CONTROLLER_RATE_HZ, DEFAULT_DESIRED_RATE_HZ, DEFAULT_Q_INIT, DEFAULT_SCENARIO_NAME,
+    DEFAULT_SEED, DEFAULT_TARGET_MM, StylusMapping,
+};
 
 /// A simulated bench session.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Scenario {
-    /// Name of the session. Default `"scenario"`.
+    /// Name of the session. Default [`DEFAULT_SCENARIO_NAME`].
     pub name: String,
     /// Seed of every random stream (operator tremor, EM noise, camera textures, pixel noise).
-    /// Default 1.
+    /// Default [`DEFAULT_SEED`].
     pub seed: u64,
     /// Tube set: a built-in name (`"1"`, `"2"`) or the path of a tube-set TOML file.
     /// Default `"1"`.
@@ -55,8 +59,8 @@ pub struct Scenario {
     pub homing_s: f64,
     /// The controller loop.
     pub controller: ControllerConfig,
-    /// The stylus-to-tip mapping.
-    pub stylus: StylusConfig,
+    /// The stylus-to-tip mapping (`home_mm` is the tip at `q_init`).
+    pub stylus: StylusMapping,
     /// Phase 2, calibration: the EM-tracked tip visits spread-out points.
     pub calibration: CalibrationConfig,
     /// Phases 3 and 4 (navigation, manipulation) and the operator's hand.
@@ -71,8 +75,8 @@ pub struct Scenario {
 impl Default for Scenario {
     fn default() -> Self {
         Self {
-            name: "scenario".into(),
-            seed: 1,
+            name: DEFAULT_SCENARIO_NAME.into(),
+            seed: DEFAULT_SEED,
             tube_set: "1".into(),
             q_init: DEFAULT_Q_INIT.to_vec(),
             target_mm: DEFAULT_TARGET_MM,
@@ -80,7 +84,7 @@ impl Default for Scenario {
             settle_s: 0.5,
             homing_s: 1.0,
             controller: ControllerConfig::default(),
-            stylus: StylusConfig::default(),
+            stylus: StylusMapping::default(),
             calibration: CalibrationConfig::default(),
             operator: OperatorConfig::default(),
             em: EmConfig::default(),
@@ -99,9 +103,11 @@ impl Default for Scenario {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ControllerConfig {
-    /// Control rate (Hz); `1000 / rate_hz` must be a whole number of ms. Default 100.
+    /// Control rate (Hz); `1000 / rate_hz` must be a whole number of ms. Default
+    /// [`DEFAULT_CONTROLLER_RATE_HZ`] (100).
     pub rate_hz: f64,
-    /// Rate at which the desired shape is published (Hz). Default 5.
+    /// Rate at which the desired shape is published (Hz). Default
+    /// [`DEFAULT_DESIRED_RATE_HZ`] (5).
     pub desired_rate_hz: f64,
     /// Time constant of the causal two-pole low-pass applied to the tip commands before they
     /// are appended to the desired shape (s); 0 appends the raw commands. It keeps the
@@ -113,34 +119,9 @@ pub struct ControllerConfig {
 impl Default for ControllerConfig {
     fn default() -> Self {
         Self {
-            rate_hz: 100.0,
-            desired_rate_hz: 5.0,
+            rate_hz: DEFAULT_CONTROLLER_RATE_HZ,
+            desired_rate_hz: DEFAULT_DESIRED_RATE_HZ,
             desired_smoothing_s: 0.1,
-        }
-    }
-}
-
-/// `[stylus]`: tip command (robot frame, mm) `= tip(q_init) + S (stylus_mm - origin_mm)`
-/// with `S = diag(scale_xy, scale_xy, scale_z)`; the stylus frame's axes are parallel to the
-/// robot frame's.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct StylusConfig {
-    /// Scale from stylus to tip motion in x and y. Default 0.2 (1:5, as in the paper).
-    pub scale_xy: f64,
-    /// Scale in z. Default 1 (1:1).
-    pub scale_z: f64,
-    /// The stylus position (stylus frame, mm) that maps to the tip at `q_init`; the stylus
-    /// rests there. Default `[0, 0, 0]`.
-    pub origin_mm: [f64; 3],
-}
-
-impl Default for StylusConfig {
-    fn default() -> Self {
-        Self {
-            scale_xy: 0.2,
-            scale_z: 1.0,
-            origin_mm: [0.0; 3],
         }
     }
 }
@@ -301,5 +282,60 @@ pub(crate) fn bad(origin: &str, field: &str, reason: impl Into<String>) -> Bench
         origin: origin.to_owned(),
         field: field.to_owned(),
         reason: reason.into(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)] // Tests fail loudly on purpose.
+
+    use ctr_formats::RecordedScenario;
+
+    use super::*;
+
+    /// The recorded-scenario view reads what the bench reads, with the same defaults.
+    fn assert_view_agrees(text: &str, origin: &str) {
+        let scenario = Scenario::from_toml_str(text, origin).unwrap();
+        let view = RecordedScenario::from_toml_str(text, origin).unwrap();
+        assert_eq!(view.name_or_default(), scenario.name, "{origin}");
+        assert_eq!(view.seed, scenario.seed, "{origin}");
+        assert_eq!(view.q_init, scenario.q_init, "{origin}");
+        assert_eq!(view.target_mm, scenario.target_mm, "{origin}");
+        assert_eq!(
+            view.controller_rate_hz, scenario.controller.rate_hz,
+            "{origin}"
+        );
+        assert_eq!(
+            view.desired_rate_hz, scenario.controller.desired_rate_hz,
+            "{origin}"
+        );
+        assert_eq!(view.stylus, scenario.stylus, "{origin}");
+    }
+
+    #[test]
+    fn the_recorded_view_agrees_on_every_bundled_scenario() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../sample_logs/scenarios");
+        let mut files: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|entry| entry.unwrap().path())
+            .filter(|path| path.extension().is_some_and(|e| e == "toml"))
+            .collect();
+        files.sort();
+        assert!(files.len() >= 2, "{files:?}");
+        for path in files {
+            let text = std::fs::read_to_string(&path).unwrap();
+            assert_view_agrees(&text, &path.display().to_string());
+        }
+    }
+
+    #[test]
+    fn the_recorded_view_agrees_on_defaults_and_other_values() {
+        assert_view_agrees("", "empty");
+        assert_view_agrees(
+            "name = \"n\"\nseed = 9\nq_init = [40, 30, 20, 0.1, 0.2, 0.3]\n\
+             target_mm = [1, 2, 70]\n[controller]\nrate_hz = 50\ndesired_rate_hz = 2\n\
+             [stylus]\nscale_xy = 0.5\nscale_z = 2\norigin_mm = [1, -2, 3.5]\n",
+            "values",
+        );
     }
 }

@@ -1,12 +1,14 @@
 //! `ctr-record info`: what a recording holds: topics, types, counts, rates, metadata and
 //! attachments, and whether the file is truncated.
 
-use std::path::PathBuf;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Args;
-use ctr_formats::SessionReader;
+use ctr_cli_support::{emit, outln};
+use ctr_formats::{AttachmentInfo, ChannelInfo, SessionReader};
 use serde_json::json;
 
 /// Arguments of `ctr-record info`.
@@ -58,20 +60,12 @@ fn abbreviate(v: &str, full: bool) -> String {
     )
 }
 
-/// `writeln!` into a `String` (cannot fail).
-macro_rules! outln {
-    ($s:expr, $($arg:tt)*) => {{
-        use std::fmt::Write as _;
-        let _ = writeln!($s, $($arg)*);
-    }};
-}
-
-/// Write to stdout; a closed pipe (`| head`) is not an error.
-fn emit(text: &str) -> anyhow::Result<()> {
-    use std::io::Write as _;
-    match std::io::stdout().lock().write_all(text.as_bytes()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
-        _ => Ok(()),
+/// Messages per second between the first and last log time (0 for fewer than two).
+fn rate_hz(count: u64, first_nanos: u64, last_nanos: u64) -> f64 {
+    if count > 1 && last_nanos > first_nanos {
+        (count - 1) as f64 / ((last_nanos - first_nanos) as f64 * 1e-9)
+    } else {
+        0.0
     }
 }
 
@@ -79,56 +73,73 @@ fn emit(text: &str) -> anyhow::Result<()> {
 pub fn run(a: InfoCli) -> anyhow::Result<ExitCode> {
     let reader =
         SessionReader::open(&a.file).with_context(|| format!("reading {}", a.file.display()))?;
-    let info = reader.info();
-    let rate = |count: u64, first: u64, last: u64| {
-        if count > 1 && last > first {
-            (count - 1) as f64 / ((last - first) as f64 * 1e-9)
-        } else {
-            0.0
-        }
+    let text = if a.json {
+        format!(
+            "{}\n",
+            serde_json::to_string_pretty(&json_report(&reader, &a.file))?
+        )
+    } else {
+        text_report(&reader, &a.file, a.full)
     };
-    if a.json {
-        let topics: Vec<_> = info
-            .channels
-            .iter()
-            .map(|c| {
-                json!({
-                    "topic": c.topic, "type": c.type_name, "count": c.message_count,
-                    "rate_hz": rate(c.message_count, c.first_log_time_nanos, c.last_log_time_nanos),
-                    "first_log_time_nanos": c.first_log_time_nanos,
-                    "last_log_time_nanos": c.last_log_time_nanos,
-                })
+    emit(&text)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `--json`: the file, its topics with counts and rates, metadata, attachments, truncation.
+fn json_report(reader: &SessionReader, file: &Path) -> serde_json::Value {
+    let info = reader.info();
+    let topics: Vec<_> = info
+        .channels
+        .iter()
+        .map(|c| {
+            json!({
+                "topic": c.topic, "type": c.type_name, "count": c.message_count,
+                "rate_hz": rate_hz(c.message_count, c.first_log_time_nanos, c.last_log_time_nanos),
+                "first_log_time_nanos": c.first_log_time_nanos,
+                "last_log_time_nanos": c.last_log_time_nanos,
             })
-            .collect();
-        let metadata: serde_json::Map<String, serde_json::Value> = info
-            .metadata
-            .iter()
-            .map(|(n, m)| (n.clone(), json!(m)))
-            .collect();
-        let attachments: Vec<_> = info
-            .attachments
-            .iter()
-            .map(|x| json!({"name": x.name, "media_type": x.media_type, "bytes": x.len}))
-            .collect();
-        let truncation = reader.truncation().map(|t| {
-            json!({"bytes_readable": t.bytes_readable, "bytes_total": t.bytes_total, "reason": t.reason})
-        });
-        let out = json!({
-            "file": a.file.display().to_string(),
-            "profile": info.profile, "library": info.library,
-            "chunks": info.chunk_count,
-            "topics": topics, "metadata": metadata, "attachments": attachments,
-            "truncated": truncation,
-        });
-        emit(&format!("{}\n", serde_json::to_string_pretty(&out)?))?;
-        return Ok(ExitCode::SUCCESS);
-    }
+        })
+        .collect();
+    let metadata: serde_json::Map<String, serde_json::Value> = info
+        .metadata
+        .iter()
+        .map(|(n, m)| (n.clone(), json!(m)))
+        .collect();
+    let attachments: Vec<_> = info
+        .attachments
+        .iter()
+        .map(|x| json!({"name": x.name, "media_type": x.media_type, "bytes": x.len}))
+        .collect();
+    let truncation = reader.truncation().map(|t| {
+        json!({"bytes_readable": t.bytes_readable, "bytes_total": t.bytes_total, "reason": t.reason})
+    });
+    json!({
+        "file": file.display().to_string(),
+        "profile": info.profile, "library": info.library,
+        "chunks": info.chunk_count,
+        "topics": topics, "metadata": metadata, "attachments": attachments,
+        "truncated": truncation,
+    })
+}
+
+/// The text report: the summary lines, the topic table, metadata, attachments.
+fn text_report(reader: &SessionReader, file: &Path, full: bool) -> String {
     let mut text = String::new();
-    let size = std::fs::metadata(&a.file).map(|m| m.len()).unwrap_or(0);
+    summary_lines(&mut text, reader, file);
+    topic_table(&mut text, &reader.info().channels);
+    metadata_lines(&mut text, &reader.info().metadata, full);
+    attachment_lines(&mut text, &reader.info().attachments);
+    text
+}
+
+/// File and size, profile, library and chunks, start and duration, truncation.
+fn summary_lines(text: &mut String, reader: &SessionReader, file: &Path) {
+    let info = reader.info();
+    let size = std::fs::metadata(file).map(|m| m.len()).unwrap_or(0);
     outln!(
         text,
         "file:     {} ({:.1} MB)",
-        a.file.display(),
+        file.display(),
         size as f64 / 1e6
     );
     outln!(
@@ -162,15 +173,17 @@ pub fn run(a: InfoCli) -> anyhow::Result<ExitCode> {
             t.reason
         );
     }
-    let tw = info
-        .channels
+}
+
+/// One row per topic: topic, type, messages, rate.
+fn topic_table(text: &mut String, channels: &[ChannelInfo]) {
+    let tw = channels
         .iter()
         .map(|c| c.topic.len())
         .max()
         .unwrap_or(5)
         .max(5);
-    let yw = info
-        .channels
+    let yw = channels
         .iter()
         .map(|c| c.type_name.len())
         .max()
@@ -184,49 +197,100 @@ pub fn run(a: InfoCli) -> anyhow::Result<ExitCode> {
         "messages",
         "rate Hz"
     );
-    for c in &info.channels {
+    for c in channels {
         outln!(
             text,
             "{:tw$}  {:yw$}  {:>9}  {:>9.2}",
             c.topic,
             c.type_name,
             c.message_count,
-            rate(
+            rate_hz(
                 c.message_count,
                 c.first_log_time_nanos,
                 c.last_log_time_nanos
             )
         );
     }
-    for (name, entries) in &info.metadata {
+}
+
+/// Each metadata record with its entries (long values abbreviated unless `full`).
+fn metadata_lines(text: &mut String, metadata: &[(String, BTreeMap<String, String>)], full: bool) {
+    for (name, entries) in metadata {
         outln!(text, "\nmetadata `{name}`:");
         for (k, v) in entries {
-            outln!(text, "  {k} = {}", abbreviate(v, a.full));
+            outln!(text, "  {k} = {}", abbreviate(v, full));
         }
     }
-    if !info.attachments.is_empty() {
+}
+
+/// The attachments, if any.
+fn attachment_lines(text: &mut String, attachments: &[AttachmentInfo]) {
+    if !attachments.is_empty() {
         outln!(text, "\nattachments:");
-        for x in &info.attachments {
+        for x in attachments {
             outln!(text, "  {} ({}, {} bytes)", x.name, x.media_type, x.len);
         }
     }
-    emit(&text)?;
-    Ok(ExitCode::SUCCESS)
 }
 
 #[cfg(test)]
 mod tests {
+    #![allow(clippy::unwrap_used)] // Tests fail loudly on purpose.
+
+    use clap::Parser;
+    use clap::error::ErrorKind;
+
+    use super::super::{Cli, Command};
+    use super::*;
+
+    fn parse(args: &[&str]) -> Result<InfoCli, clap::Error> {
+        let argv = ["ctr-record", "info"].iter().chain(args);
+        match Cli::try_parse_from(argv)?.command {
+            Command::Info(a) => Ok(a),
+            other => panic!("not info: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn defaults_and_options() {
+        let a = parse(&["f.mcap"]).unwrap();
+        assert_eq!(a.file, PathBuf::from("f.mcap"));
+        assert!(!a.json && !a.full);
+        let a = parse(&["f.mcap", "--json", "--full"]).unwrap();
+        assert!(a.json && a.full);
+    }
+
+    #[test]
+    fn bad_arguments_are_refused() {
+        let kind = |args: &[&str]| parse(args).unwrap_err().kind();
+        assert_eq!(kind(&[]), ErrorKind::MissingRequiredArgument);
+        assert_eq!(kind(&["f.mcap", "--yaml"]), ErrorKind::UnknownArgument);
+        assert_eq!(kind(&["f.mcap", "--json=yes"]), ErrorKind::TooManyValues);
+    }
+
+    #[test]
+    fn rates_need_two_messages_apart() {
+        assert_eq!(rate_hz(0, 0, 0), 0.0);
+        assert_eq!(rate_hz(1, 5, 5), 0.0);
+        assert_eq!(rate_hz(11, 0, 1_000_000_000), 10.0);
+    }
+
+    #[test]
+    fn long_values_are_abbreviated_unless_full() {
+        let toml = "a = 1\nb = 2\n";
+        assert_eq!(abbreviate("short", false), "short");
+        assert_eq!(
+            abbreviate(toml, false),
+            "a = 1 … (2 lines, 12 bytes; --full shows it)"
+        );
+        assert_eq!(abbreviate(toml, true), toml);
+    }
+
     #[test]
     fn utc_formats_known_instants() {
-        assert_eq!(super::utc(0), "1970-01-01T00:00:00.000Z");
+        assert_eq!(utc(0), "1970-01-01T00:00:00.000Z");
         // 2026-12-14T22:01:00Z
-        assert_eq!(
-            super::utc(1_797_285_660_000_000_000),
-            "2026-12-14T22:01:00.000Z"
-        );
-        assert_eq!(
-            super::utc(951_782_400_500_000_000),
-            "2000-02-29T00:00:00.500Z"
-        );
+        assert_eq!(utc(1_797_285_660_000_000_000), "2026-12-14T22:01:00.000Z");
+        assert_eq!(utc(951_782_400_500_000_000), "2000-02-29T00:00:00.500Z");
     }
 }

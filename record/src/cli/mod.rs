@@ -36,3 +36,26 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Recover(a) => recover::run(a),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+    use clap::error::ErrorKind;
+
+    use super::Cli;
+
+    #[test]
+    fn a_subcommand_is_required_and_must_exist() {
+        let kind = |args: &[&str]| Cli::try_parse_from(args).unwrap_err().kind();
+        assert_eq!(
+            kind(&["ctr-record"]),
+            ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+        );
+        assert_eq!(kind(&["ctr-record", "play"]), ErrorKind::InvalidSubcommand);
+        assert_eq!(kind(&["ctr-record", "--help"]), ErrorKind::DisplayHelp);
+        assert_eq!(
+            kind(&["ctr-record", "--version"]),
+            ErrorKind::DisplayVersion
+        );
+    }
+}

@@ -42,3 +42,47 @@ pub fn run(a: RecoverCli) -> anyhow::Result<ExitCode> {
     println!("{report}");
     Ok(ExitCode::SUCCESS)
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)] // Tests fail loudly on purpose.
+
+    use clap::Parser;
+    use clap::error::ErrorKind;
+
+    use super::super::{Cli, Command};
+    use super::*;
+
+    fn parse(args: &[&str]) -> Result<RecoverCli, clap::Error> {
+        let argv = ["ctr-record", "recover"].iter().chain(args);
+        match Cli::try_parse_from(argv)?.command {
+            Command::Recover(a) => Ok(a),
+            other => panic!("not recover: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn defaults_and_options() {
+        let a = parse(&["in.mcap", "out.mcap"]).unwrap();
+        assert_eq!(
+            (a.input, a.output),
+            (PathBuf::from("in.mcap"), PathBuf::from("out.mcap"))
+        );
+        assert_eq!(a.compression, "zstd");
+        assert!(!a.force);
+        let a = parse(&["in.mcap", "out.mcap", "--compression", "none", "--force"]).unwrap();
+        assert_eq!(a.compression, "none");
+        assert!(a.force);
+    }
+
+    #[test]
+    fn bad_arguments_are_refused() {
+        let kind = |args: &[&str]| parse(args).unwrap_err().kind();
+        assert_eq!(kind(&["in.mcap"]), ErrorKind::MissingRequiredArgument);
+        assert_eq!(
+            kind(&["in.mcap", "out.mcap", "--compression", "bz2"]),
+            ErrorKind::InvalidValue
+        );
+        assert_eq!(kind(&["a", "b", "c"]), ErrorKind::UnknownArgument);
+    }
+}

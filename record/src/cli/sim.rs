@@ -7,7 +7,7 @@ use anyhow::Context;
 use clap::Args;
 use ctr_formats::{ChunkCompression, WriteSettings};
 use ctr_record::status::StatusDisplay;
-use ctr_record::{SimArgs, SimSession, StopSignal};
+use ctr_record::{RecordError, SimRequest, SimSession, StopSignal};
 use ctr_robot::ControllerKind;
 
 /// Arguments of `ctr-record sim`.
@@ -63,10 +63,40 @@ impl From<ControllerArg> for ControllerKind {
     }
 }
 
+/// The flag of a setting of [`SimRequest`], to name it in errors.
+fn flag_of(setting: &str) -> Option<&'static str> {
+    Some(match setting {
+        "scenario" => "--scenario",
+        "out" => "--out",
+        "settings" => "--settings",
+        "tube_set" => "--tube-set",
+        "duration_s" => "--duration",
+        _ => return None,
+    })
+}
+
+/// A library error as the user gave it: a bad setting under its flag, an existing output
+/// with the flag that replaces it.
+fn with_flag(err: RecordError) -> anyhow::Error {
+    match err {
+        RecordError::OutputExists { path } => {
+            anyhow::anyhow!(
+                "--out {} exists; pass --force to replace it",
+                path.display()
+            )
+        }
+        RecordError::BadSetting { ref setting, .. } => match flag_of(setting) {
+            Some(flag) => anyhow::Error::new(err).context(flag),
+            None => err.into(),
+        },
+        err => err.into(),
+    }
+}
+
 /// Run `ctr-record sim`.
 pub fn run(a: SimCli) -> anyhow::Result<ExitCode> {
     let compression: ChunkCompression = a.compression.parse().map_err(anyhow::Error::msg)?;
-    let args = SimArgs {
+    let request = SimRequest {
         scenario: a.scenario,
         out: a.out.clone(),
         controller: a.controller.into(),
@@ -80,7 +110,7 @@ pub fn run(a: SimCli) -> anyhow::Result<ExitCode> {
         },
         force: a.force,
     };
-    let session = SimSession::new(args)?;
+    let session = SimSession::new(request).map_err(with_flag)?;
     let stop = StopSignal::new();
     ctr_record::signals::install(&stop)?;
     let total_s = session.duration_s();
@@ -117,4 +147,111 @@ pub fn run(a: SimCli) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::from(1)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)] // Tests fail loudly on purpose.
+
+    use clap::Parser;
+    use clap::error::ErrorKind;
+
+    use super::super::{Cli, Command};
+    use super::*;
+
+    fn parse(args: &[&str]) -> Result<SimCli, clap::Error> {
+        let argv = ["ctr-record", "sim"].iter().chain(args);
+        match Cli::try_parse_from(argv)?.command {
+            Command::Sim(a) => Ok(a),
+            other => panic!("not sim: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn defaults() {
+        let a = parse(&["--scenario", "s.toml", "--out", "o.mcap"]).unwrap();
+        assert_eq!(a.scenario, PathBuf::from("s.toml"));
+        assert_eq!(a.out, PathBuf::from("o.mcap"));
+        assert!(matches!(a.controller, ControllerArg::QpShape));
+        assert_eq!(a.compression, "zstd");
+        assert_eq!((a.settings, a.tube_set, a.duration), (None, None, None));
+        assert!(!a.realtime && !a.force && !a.quiet);
+    }
+
+    #[test]
+    fn every_option() {
+        let a = parse(&[
+            "--scenario",
+            "s.toml",
+            "--out",
+            "o.mcap",
+            "--controller",
+            "dls",
+            "--settings",
+            "c.toml",
+            "--tube-set",
+            "2",
+            "--duration",
+            "2.5",
+            "--realtime",
+            "--compression",
+            "lz4",
+            "--force",
+            "-q",
+        ])
+        .unwrap();
+        assert_eq!(ControllerKind::from(a.controller), ControllerKind::Dls);
+        assert_eq!(a.settings, Some(PathBuf::from("c.toml")));
+        assert_eq!(a.tube_set.as_deref(), Some("2"));
+        assert_eq!(a.duration, Some(2.5));
+        assert_eq!(a.compression, "lz4");
+        assert!(a.realtime && a.force && a.quiet);
+    }
+
+    #[test]
+    fn bad_arguments_are_refused() {
+        let kind = |args: &[&str]| parse(args).unwrap_err().kind();
+        assert_eq!(
+            kind(&["--scenario", "s.toml"]),
+            ErrorKind::MissingRequiredArgument
+        );
+        let base = ["--scenario", "s.toml", "--out", "o.mcap"];
+        let with = |extra: &[&'static str]| [base.as_slice(), extra].concat();
+        assert_eq!(
+            kind(&with(&["--controller", "pid"])),
+            ErrorKind::InvalidValue
+        );
+        assert_eq!(
+            kind(&with(&["--compression", "gzip"])),
+            ErrorKind::InvalidValue
+        );
+        assert_eq!(
+            kind(&with(&["--duration", "soon"])),
+            ErrorKind::ValueValidation
+        );
+        assert_eq!(
+            kind(&with(&["--out", "again.mcap"])),
+            ErrorKind::ArgumentConflict
+        );
+        assert_eq!(kind(&with(&["--json"])), ErrorKind::UnknownArgument);
+    }
+
+    #[test]
+    fn library_settings_are_named_by_their_flags() {
+        let err = with_flag(RecordError::BadSetting {
+            setting: "duration_s".into(),
+            reason: "-1 is not a positive number of seconds".into(),
+        });
+        assert_eq!(
+            format!("{err:#}"),
+            "--duration: setting duration_s: -1 is not a positive number of seconds"
+        );
+        let err = with_flag(RecordError::OutputExists {
+            path: "/x/keep.mcap".into(),
+        });
+        assert_eq!(
+            err.to_string(),
+            "--out /x/keep.mcap exists; pass --force to replace it"
+        );
+    }
 }
