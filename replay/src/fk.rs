@@ -60,10 +60,13 @@ pub fn run_fk(
     mut out: impl Write,
 ) -> Result<FkSummary> {
     if config.samples < 2 {
-        return Err(ReplayError::BadSetting(format!(
-            "--samples {} must be at least 2 (the base and the tip)",
-            config.samples
-        )));
+        return Err(ReplayError::bad_setting(
+            "samples",
+            format!(
+                "{} must be at least 2 (the base and the tip)",
+                config.samples
+            ),
+        ));
     }
     let n = config.tube_set.len();
     let limits = JointLimits::with_gap(&config.tube_set, config.min_gap_mm);

@@ -1,8 +1,18 @@
 //! `ctr-replay`: replays logged CTR sessions through the controllers and runs the simulation
-//! study. Built: [`fk`], the forward kinematics of joint values read as CSV; [`paths`] and
+//! study. Its parts: [`fk`], the forward kinematics of joint values read as CSV; [`paths`] and
 //! [`study`], the simulation study of Section IV; [`bag`], the replay of a logged session's
 //! tip commands through each controller (Section V-B), with the desired shape smoothed by a
-//! Gaussian kernel estimator, one replay MCAP per controller and a per-phase summary.
+//! Gaussian kernel estimator, one replay MCAP per controller and a per-phase summary. Both the
+//! study and the bag replay record each controller step as a [`steps::StepRecord`], summarise
+//! with [`stats`] and write their files through [`files`].
+//!
+//! A *run* is one controller's pass over a sequence of waypoints (the bag's
+//! [`bag::run::ControllerRun`], the study's run of a variant over one tip path); [`bag::run_bag`]
+//! and [`study::run::run_study`] are the entry points that make them.
+//!
+//! Feature `render` (default): rendering camera frames and publishing backbones in the bag
+//! replay, through the simulated bench (`ctr-bench`); without it the crate does not link the
+//! bench.
 //!
 //! ```
 //! use ctr_replay::fk::{FkConfig, run_fk};
@@ -19,9 +29,12 @@
 
 pub mod bag;
 pub mod error;
+pub mod files;
 pub mod fk;
 pub mod joints_csv;
 pub mod paths;
+pub mod stats;
+pub mod steps;
 pub mod study;
 
 pub use error::{ReplayError, Result};

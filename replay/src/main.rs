@@ -2,20 +2,6 @@
 
 mod cli;
 
-use std::process::ExitCode;
-
-use clap::Parser;
-
-fn main() -> ExitCode {
-    let args = cli::Cli::parse();
-    match cli::run(args) {
-        Ok(code) => code,
-        Err(err) => {
-            eprintln!(
-                "ctr-replay: error: {}",
-                ctr_formats::error_chain(err.as_ref())
-            );
-            ExitCode::from(2)
-        }
-    }
+fn main() -> std::process::ExitCode {
+    ctr_cli_support::main::<cli::Cli>("ctr-replay", cli::run)
 }

@@ -2,20 +2,21 @@
 //! phases and initial joints of in-memory sessions, the errors for sessions that cannot be
 //! replayed, the summary's keys, and a replay of a simulated bench session that reproduces the
 //! bench's own controller steps when given the bench's desired shape.
-#![allow(clippy::unwrap_used)]
 
 use std::io::Cursor;
 use std::path::Path;
 
 use ctr_bench::motion::Smoother;
 use ctr_bench::{Bench, Output, Scenario};
+use ctr_formats::events::Phase;
 use ctr_formats::msgs::{ControllerStep, Header, JointState, Point, PointStamped, SessionEvent};
 use ctr_formats::{SessionMetadata, SessionReader, SessionWriter, WriteSettings, topics};
 use ctr_replay::ReplayError;
-use ctr_replay::bag::phases::{PhaseTimeline, SESSION_PHASE};
+use ctr_replay::bag::phases::PhaseTimeline;
 use ctr_replay::bag::run::{RunSetup, Waypoint, run_controller};
 use ctr_replay::bag::smoothing::{DesiredMode, KernelSmoother};
 use ctr_replay::bag::{BagConfig, InputOptions, Session, run_bag};
+use ctr_replay::error::Remedy;
 use ctr_robot::{ControllerKind, ControllerSettings, JointLimits, Model, TubeSet};
 use nalgebra::Vector3;
 
@@ -79,7 +80,7 @@ fn kernel_estimator_closed_forms() {
     for bad in [0.0, -1.0, f64::NAN] {
         assert!(matches!(
             KernelSmoother::new(bad),
-            Err(ReplayError::BadSetting(_))
+            Err(ReplayError::BadSetting { .. })
         ));
     }
     // Raw mode passes the commands through.
@@ -216,16 +217,16 @@ fn phases_select_the_commands_and_the_initial_joints() {
     assert!(
         session.commands[..100]
             .iter()
-            .all(|c| c.phase == "navigation")
+            .all(|c| c.phase == Phase::Navigation)
     );
     assert!(
         session.commands[100..]
             .iter()
-            .all(|c| c.phase == "manipulation")
+            .all(|c| c.phase == Phase::Manipulation)
     );
-    assert_eq!(session.commands_by_phase["settle"], 50);
-    assert_eq!(session.commands_by_phase["calibration"], 50);
-    assert_eq!(session.commands_by_phase["homing"], 50);
+    assert_eq!(session.commands_by_phase[&Phase::Settle], 50);
+    assert_eq!(session.commands_by_phase[&Phase::Calibration], 50);
+    assert_eq!(session.commands_by_phase[&Phase::Homing], 50);
     // The joint command at navigation start, not the calibration's or the first.
     let q = &session.q_init.0;
     assert!(
@@ -240,7 +241,7 @@ fn phases_select_the_commands_and_the_initial_joints() {
 
     // Calibration alone: its commands, and the joint command then (l1 = 50 mm).
     let options = InputOptions {
-        phases: vec!["calibration"],
+        phases: vec![Phase::Calibration],
         ..Default::default()
     };
     let cal = Session::from_reader(&reader, file, &options).unwrap();
@@ -258,7 +259,10 @@ fn phases_select_the_commands_and_the_initial_joints() {
         ..Default::default()
     };
     let err = Session::from_reader(&reader, file, &options).unwrap_err();
-    assert!(err.to_string().contains("--q-init"), "{err}");
+    assert!(
+        matches!(&err, ReplayError::BadSetting { setting, .. } if setting == "q_init"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -270,7 +274,7 @@ fn a_session_without_events_is_one_phase() {
     let session =
         Session::from_reader(&reader, Path::new("x.mcap"), &InputOptions::default()).unwrap();
     assert_eq!(session.commands.len(), 350);
-    assert!(session.commands.iter().all(|c| c.phase == SESSION_PHASE));
+    assert!(session.commands.iter().all(|c| c.phase == Phase::Session));
     assert!(session.phases.is_empty());
     // The first joint command (the one at the first command).
     assert!((session.q_init.0[0] - 45.0).abs() < 1e-9);
@@ -278,10 +282,10 @@ fn a_session_without_events_is_one_phase() {
         session
             .warnings
             .iter()
-            .any(|w| w.contains("no phase events"))
+            .any(|w| w.message.contains("no phase events"))
     );
     let tl = PhaseTimeline::from_events([]);
-    assert_eq!(tl.phase_at(0), SESSION_PHASE);
+    assert_eq!(tl.phase_at(0), Phase::Session);
 }
 
 #[test]
@@ -290,12 +294,22 @@ fn sessions_that_cannot_be_replayed_say_why() {
     let no_tips = synthetic(Synthetic { tips: false, ..ALL });
     let err = Session::from_reader(&no_tips, file, &InputOptions::default()).unwrap_err();
     let text = err.to_string();
-    assert!(matches!(err, ReplayError::BadSession { .. }), "{text}");
+    assert!(
+        matches!(
+            err,
+            ReplayError::BadSession {
+                remedy: Some(Remedy::TipSource),
+                ..
+            }
+        ),
+        "{text}"
+    );
     assert!(
         text.contains("no tip commands") && text.contains(topics::TIP_COMMAND),
         "{text}"
     );
-    assert!(text.contains("--stylus-topic"), "{text}");
+    // The library names no flag; the binary adds them.
+    assert!(!text.contains("--"), "{text}");
 
     let no_tube_set = synthetic(Synthetic {
         tube_set: false,
@@ -303,7 +317,7 @@ fn sessions_that_cannot_be_replayed_say_why() {
     });
     let err = Session::from_reader(&no_tube_set, file, &InputOptions::default()).unwrap_err();
     assert!(matches!(err, ReplayError::NoTubeSet { .. }), "{err}");
-    assert!(err.to_string().contains("--tube-set"), "{err}");
+    assert!(err.to_string().contains("no tube set"), "{err}");
     let options = InputOptions {
         tube_set: Some(TubeSet::builtin("1").unwrap()),
         ..Default::default()
@@ -313,7 +327,7 @@ fn sessions_that_cannot_be_replayed_say_why() {
 
     // Phases without commands.
     let options = InputOptions {
-        phases: vec!["background"],
+        phases: vec![Phase::Background],
         ..Default::default()
     };
     let err = Session::from_reader(&synthetic(ALL), file, &options).unwrap_err();

@@ -1,18 +1,19 @@
 //! The tip commands and joint values of a session: commands read from a `PointStamped` topic
-//! (`/ctr/tip_command`, metres) or made from the stylus (`OmniState`) through the teleoperation
-//! mapping `tip = home + S (stylus − origin)`, `S = diag(scale_xy, scale_xy, scale_z)`, and
-//! joint values from `JointState` messages (`l` in m, `a` in rad) in the model's mm and rad.
+//! (`/ctr/tip_command`, metres) or the stylus positions (`OmniState`) they are made from
+//! (through the teleoperation mapping `tip = home + S (stylus − origin)`,
+//! [`ctr_formats::StylusMapping`]), and joint values from `JointState` messages (`l` in m, `a`
+//! in rad) in the model's mm and rad.
 
 use std::path::Path;
 
-use ctr_bench::Scenario;
+use ctr_formats::events::Phase;
 use ctr_formats::msgs::{JointState, OmniState, PointStamped};
-use ctr_formats::{SessionReader, Stamped};
+use ctr_formats::{RecordedScenario, SessionReader, Stamped, Warnings};
 use ctr_robot::JointLimits;
 use nalgebra::Vector3;
 
-use super::phases::{SESSION_PHASE, TimedPoint};
-use crate::error::{ReplayError, Result};
+use super::phases::TimedPoint;
+use crate::error::{Remedy, ReplayError, Result};
 
 /// Millimetres per metre.
 pub(crate) const MM_PER_M: f64 = 1e3;
@@ -22,6 +23,16 @@ pub(crate) fn bad(file: &Path, reason: impl Into<String>) -> ReplayError {
     ReplayError::BadSession {
         file: file.to_path_buf(),
         reason: reason.into(),
+        remedy: None,
+    }
+}
+
+/// A [`ReplayError::BadSession`] naming `file` that `remedy` would get round.
+pub(crate) fn bad_unless(file: &Path, reason: impl Into<String>, remedy: Remedy) -> ReplayError {
+    ReplayError::BadSession {
+        file: file.to_path_buf(),
+        reason: reason.into(),
+        remedy: Some(remedy),
     }
 }
 
@@ -65,22 +76,21 @@ fn finite(p: &Vector3<f64>) -> bool {
 ///
 /// # Errors
 ///
-/// [`ReplayError::BadSession`] when the topic is missing, of another type, or holds no usable
-/// (finite) command.
+/// [`ReplayError::BadSession`] ([`Remedy::TipSource`]) when the topic is missing, or holds no
+/// usable (finite) command; when it is of another type.
 pub fn tip_commands(
     reader: &SessionReader,
     file: &Path,
     topic: &str,
 ) -> Result<(Vec<TimedPoint>, usize)> {
-    let hint = "choose the topic with --tip-topic, or make the commands from the stylus with \
-                --stylus-topic /phantom/state";
     let msgs = decoded_if_present::<PointStamped>(reader, file, topic)?.ok_or_else(|| {
-        bad(
+        bad_unless(
             file,
             format!(
-                "no tip commands: the file has no topic {topic} (topics: {}); {hint}",
+                "no tip commands: the file has no topic {topic} (topics: {})",
                 topic_list(reader)
             ),
+            Remedy::TipSource,
         )
     })?;
     let total = msgs.len();
@@ -91,49 +101,29 @@ pub fn tip_commands(
             publish_time_nanos: m.publish_time_nanos,
             stamp_nanos: m.msg.header.stamp.to_nanos(),
             point_mm: Vector3::new(m.msg.point.x, m.msg.point.y, m.msg.point.z) * MM_PER_M,
-            phase: SESSION_PHASE,
+            phase: Phase::Session,
         })
         .filter(|p| finite(&p.point_mm))
         .collect();
     if total == 0 {
-        return Err(bad(
+        return Err(bad_unless(
             file,
-            format!("no tip commands: {topic} has no messages; {hint}"),
+            format!("no tip commands: {topic} has no messages"),
+            Remedy::TipSource,
         ));
     }
     if points.is_empty() {
-        return Err(bad(
+        return Err(bad_unless(
             file,
             format!(
                 "no usable tip commands on {topic}: none of its {total} messages has a finite \
-                 point; {hint}"
+                 point"
             ),
+            Remedy::TipSource,
         ));
     }
     let dropped = total - points.len();
     Ok((points, dropped))
-}
-
-/// The teleoperation mapping from the stylus (stylus frame) to tip commands (robot frame).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct StylusMapping {
-    /// The tip where the stylus is at `origin_mm` (robot frame, mm): the tip at `q_init` on
-    /// the bench.
-    pub home_mm: Vector3<f64>,
-    /// The stylus origin (stylus frame, mm).
-    pub origin_mm: Vector3<f64>,
-    /// Scale in x and y (mm of tip per mm of stylus).
-    pub scale_xy: f64,
-    /// Scale in z.
-    pub scale_z: f64,
-}
-
-impl StylusMapping {
-    /// The tip command of a stylus position (mm).
-    pub fn tip_mm(&self, stylus_mm: &Vector3<f64>) -> Vector3<f64> {
-        let d = stylus_mm - self.origin_mm;
-        self.home_mm + Vector3::new(d.x * self.scale_xy, d.y * self.scale_xy, d.z * self.scale_z)
-    }
 }
 
 /// The stylus positions on `topic` (`omni_msgs/msg/OmniState`, m) in mm, sampled at the
@@ -176,7 +166,7 @@ pub fn stylus_samples(
                 publish_time_nanos: m.publish_time_nanos,
                 stamp_nanos: m.msg.header.stamp.to_nanos(),
                 point_mm,
-                phase: SESSION_PHASE,
+                phase: Phase::Session,
             });
         }
     }
@@ -244,31 +234,38 @@ pub fn joint_values_at(
 }
 
 /// The joint values to start from: the joint command in force at the first waypoint, else
-/// the scenario's `q_init`.
+/// the scenario's `q_init` (with a warning); with where they came from.
+///
+/// # Errors
+///
+/// [`ReplayError::BadSession`] ([`Remedy::InitialJoints`]) when the joint command is outside
+/// the joint limits, or there is neither a joint command nor a scenario; for the scenario's
+/// `q_init` outside the joint limits.
 pub(crate) fn initial_joints(
     reader: &SessionReader,
     file: &Path,
     topic: &str,
     limits: &JointLimits,
-    scenario: Option<&Scenario>,
+    scenario: Option<&RecordedScenario>,
     first_nanos: u64,
-    warnings: &mut Vec<String>,
+    warnings: &mut Warnings,
 ) -> Result<(Vec<f64>, String)> {
     let n = limits.tube_lengths_mm.len();
     if let Some((t, q)) = joint_values_at(reader, file, topic, n, first_nanos)? {
         limits.check(&q).map_err(|e| {
-            bad(
+            bad_unless(
                 file,
                 format!(
                     "the joint command on {topic} at log time {t} ns is outside the joint \
-                     limits ({e}); give the initial joint values with --q-init"
+                     limits ({e})"
                 ),
+                Remedy::InitialJoints,
             )
         })?;
         return Ok((q, format!("{topic} at log time {t} ns")));
     }
     if let Some(s) = scenario {
-        warnings.push(format!(
+        warnings.note(format!(
             "no joint commands on {topic}: starting from the scenario's q_init"
         ));
         limits
@@ -276,12 +273,13 @@ pub(crate) fn initial_joints(
             .map_err(|e| bad(file, format!("the scenario's q_init: {e}")))?;
         return Ok((s.q_init.clone(), "scenario q_init".into()));
     }
-    Err(bad(
+    Err(bad_unless(
         file,
         format!(
             "no joint values to start from: no usable joint commands on {topic} and no \
-             scenario; give them with --q-init l1,l2,l3,a1,a2,a3 (mm, rad)"
+             scenario"
         ),
+        Remedy::InitialJoints,
     ))
 }
 
@@ -315,18 +313,5 @@ mod tests {
             ..Default::default()
         };
         assert!(joint_values(&nan, 3).is_none());
-    }
-
-    #[test]
-    fn stylus_mapping_scales_about_the_origin() {
-        let m = StylusMapping {
-            home_mm: Vector3::new(1.0, 2.0, 3.0),
-            origin_mm: Vector3::new(10.0, 0.0, 0.0),
-            scale_xy: 0.2,
-            scale_z: 1.0,
-        };
-        assert_eq!(m.tip_mm(&Vector3::new(10.0, 0.0, 0.0)), m.home_mm);
-        let p = m.tip_mm(&Vector3::new(15.0, -5.0, 2.0));
-        assert!((p - Vector3::new(2.0, 1.0, 5.0)).norm() < 1e-12);
     }
 }

@@ -8,19 +8,23 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use ctr_bench::Scenario;
+use ctr_formats::events::Phase;
 use ctr_formats::msgs::SessionEvent;
-use ctr_formats::{RawMessage, SessionMetadata, SessionReader, Truncation, topics};
+use ctr_formats::scenario::DEFAULT_CONTROLLER_RATE_HZ;
+use ctr_formats::{
+    RawMessage, RecordedScenario, SessionMetadata, SessionReader, StylusMapping, Truncation,
+    Warnings, topics,
+};
 use ctr_robot::{ControllerSettings, JointLimits, KinematicsSettings, Model, TubeSet};
 use nalgebra::Vector3;
 
 use super::commands::{
-    StylusMapping, bad, decoded_if_present, initial_joints, stylus_samples, tip_commands,
+    bad, bad_unless, decoded_if_present, initial_joints, stylus_samples, tip_commands,
 };
-use super::phases::{DEFAULT_PHASES, PhaseTimeline, SESSION_PHASE, TimedPoint};
+use super::phases::{PhaseTimeline, TimedPoint};
 use super::recorded::copies_and_cameras;
 pub use super::recorded::{FrameTime, RecordedCamera};
-use crate::error::{ReplayError, Result};
+use crate::error::{Remedy, ReplayError, Result};
 
 /// Where the tip commands come from when they are made from the stylus.
 #[derive(Clone, Debug, PartialEq)]
@@ -51,8 +55,8 @@ pub struct InputOptions {
     /// The `SessionEvent` topic the phases come from.
     pub event_topic: String,
     /// The phases whose commands are replayed (a session without phase events is replayed
-    /// whole, as phase `session`).
-    pub phases: Vec<&'static str>,
+    /// whole, as [`Phase::Session`]).
+    pub phases: Vec<Phase>,
     /// The tube set, overriding the session's.
     pub tube_set: Option<TubeSet>,
     /// Controller settings, overriding the session's.
@@ -68,7 +72,7 @@ impl Default for InputOptions {
             stylus: None,
             joint_topic: topics::JOINT_COMMAND.into(),
             event_topic: topics::SESSION_EVENT.into(),
-            phases: DEFAULT_PHASES.to_vec(),
+            phases: Phase::MEASURED.to_vec(),
             tube_set: None,
             settings: None,
             q_init: None,
@@ -76,7 +80,9 @@ impl Default for InputOptions {
     }
 }
 
-/// A value and where it came from (`session`, `paper`, or the flag that gave it).
+/// A value and where it came from (`session`, `paper`, or `--tube-set` / `--settings` /
+/// `--q-init` for one given in the options: the label the outputs' metadata has always
+/// carried).
 pub type WithSource<T> = (T, &'static str);
 
 /// A session read for replay.
@@ -90,13 +96,14 @@ pub struct Session {
     pub extra_metadata: Vec<(String, BTreeMap<String, String>)>,
     /// How the file ends early, if it does.
     pub truncation: Option<Truncation>,
-    /// The tube set, and where it came from (`session` or `--tube-set`).
+    /// The tube set, and where it came from (`session`, or `--tube-set` when given).
     pub tube_set: WithSource<TubeSet>,
-    /// The controller settings, and where they came from (`--settings`, `session` or
-    /// `paper`).
+    /// The controller settings, and where they came from (`--settings` when given, `session`
+    /// or `paper`).
     pub settings: WithSource<ControllerSettings>,
-    /// The simulated scenario, if the session has one.
-    pub scenario: Option<Scenario>,
+    /// The simulated scenario the session's metadata records (the values a replay needs), if
+    /// it has one.
+    pub scenario: Option<RecordedScenario>,
     /// The phases.
     pub phases: PhaseTimeline,
     /// The tip commands of the replayed phases (mm), in time order.
@@ -104,7 +111,7 @@ pub struct Session {
     /// What the commands were read from.
     pub command_source: String,
     /// Readable commands per phase, replayed or not.
-    pub commands_by_phase: BTreeMap<&'static str, usize>,
+    pub commands_by_phase: BTreeMap<Phase, usize>,
     /// The initial joint values (mm, rad), and where they came from.
     pub q_init: (Vec<f64>, String),
     /// Messages copied into the replays: events, `/tf_static`, camera info and calibration.
@@ -114,7 +121,7 @@ pub struct Session {
     /// The session's start (ns): the metadata's, else the file's first message.
     pub start_time_nanos: u64,
     /// Things the user should know (truncation, dropped commands, ...).
-    pub warnings: Vec<String>,
+    pub warnings: Warnings,
 }
 
 /// The built-in name of a tube set equal to `tube_set` (`1`, `2`), else its own name; the
@@ -131,15 +138,19 @@ impl Session {
     ///
     /// # Errors
     ///
-    /// A file that is not MCAP; [`ReplayError::NoTubeSet`]; [`ReplayError::BadSession`] for no
+    /// A file that is not MCAP; [`ReplayError::NoTubeSet`]; [`ReplayError::BadSetting`] for
+    /// initial joint values given outside the joint limits; [`ReplayError::BadSession`] for no
     /// usable tip commands in the replayed phases, a metadata entry or topic that does not
-    /// parse, initial joint values outside the joint limits.
+    /// parse, initial joint values of the session outside the joint limits.
     pub fn load(file: &Path, options: &InputOptions) -> Result<Self> {
         let reader = SessionReader::open(file)?;
         Self::from_reader(&reader, file, options)
     }
 
-    /// [`Session::load`] from an opened reader; `file` names it.
+    /// [`Session::load`] from an opened reader; `file` names it. The steps: the metadata and
+    /// its scenario, the tube set and settings, the phases, the tip commands of the replayed
+    /// phases, the initial joint values, the stylus mapping (for commands made from the
+    /// stylus), what every replay copies, and a warning for a truncated file.
     ///
     /// # Errors
     ///
@@ -149,118 +160,40 @@ impl Session {
         file: &Path,
         options: &InputOptions,
     ) -> Result<Self> {
-        let mut warnings = Vec::new();
-        let metadata = match reader.session_metadata() {
-            Some(Ok(m)) => Some(m),
-            Some(Err(e)) => {
-                warnings.push(format!(
-                    "the `session` metadata is unusable ({e}); ignoring it"
-                ));
-                None
-            }
-            None => None,
-        };
-        let scenario = metadata
-            .as_ref()
-            .filter(|m| !m.scenario.trim().is_empty())
-            .and_then(
-                |m| match Scenario::from_toml_str(&m.scenario, "session metadata") {
-                    Ok(s) => Some(s),
-                    Err(e) => {
-                        warnings.push(format!("ignoring the session's scenario: {e}"));
-                        None
-                    }
-                },
-            );
+        let mut warnings = Warnings::new();
+        let metadata = usable_metadata(reader, &mut warnings);
+        let scenario = metadata_scenario(metadata.as_ref(), &mut warnings);
         let (tube_set, settings) = tube_set_and_settings(file, options, metadata.as_ref())?;
-
-        let events = decoded_if_present::<SessionEvent>(reader, file, &options.event_topic)?
-            .unwrap_or_default();
-        let phases = PhaseTimeline::from_events(
-            events
-                .iter()
-                .map(|e| (e.log_time_nanos, e.msg.event.as_str())),
-        );
-        let replayed = |phase: &str| phases.is_empty() || options.phases.contains(&phase);
-        if phases.is_empty() {
-            warnings.push(format!(
-                "no phase events on {}: replaying every command as one phase `{SESSION_PHASE}`",
-                options.event_topic
-            ));
-        }
-
-        let limits = JointLimits::new(&tube_set.0);
-        let (mut all, command_source) = match &options.stylus {
-            None => {
-                let (points, dropped) = tip_commands(reader, file, &options.tip_topic)?;
-                if dropped > 0 {
-                    warnings.push(format!(
-                        "{dropped} tip commands on {} are not finite; left out",
-                        options.tip_topic
-                    ));
-                }
-                (points, options.tip_topic.clone())
-            }
-            Some(s) => {
-                let rate_hz = s
-                    .rate_hz
-                    .or(scenario.as_ref().map(|sc| sc.controller.rate_hz))
-                    .unwrap_or(100.0);
-                let period_nanos = (1e9 / rate_hz).round() as u64;
-                let keep = |t: u64| replayed(phases.phase_at(t));
-                let samples = stylus_samples(reader, file, &s.topic, period_nanos, &keep)?;
-                (samples, format!("{} through the stylus mapping", s.topic))
-            }
-        };
-        let mut commands_by_phase = BTreeMap::new();
-        for p in &mut all {
-            p.phase = phases.phase_at(p.log_time_nanos);
-            *commands_by_phase.entry(p.phase).or_insert(0) += 1;
-        }
-        let mut commands: Vec<TimedPoint> = all.into_iter().filter(|p| replayed(p.phase)).collect();
+        let phases = read_phases(reader, file, options, &mut warnings)?;
+        let (all, command_source) = read_commands(
+            reader,
+            file,
+            options,
+            &phases,
+            scenario.as_ref(),
+            &mut warnings,
+        )?;
+        let (mut commands, commands_by_phase) = replayed_commands(all, &phases, options);
         let Some(first_nanos) = commands.first().map(|c| c.log_time_nanos) else {
-            let truncated_note = reader.truncation().map_or(String::new(), |t| {
-                format!(" (the file is truncated: {})", t.reason)
-            });
-            let found: Vec<String> = commands_by_phase
-                .iter()
-                .map(|(p, c)| format!("{p} {c}"))
-                .collect();
-            return Err(bad(
-                file,
-                format!(
-                    "no tip commands in the phases {} on {command_source} (found: {}){truncated_note}; \
-                     choose the phases with --phases",
-                    options.phases.join(", "),
-                    if found.is_empty() {
-                        "none".into()
-                    } else {
-                        found.join(", ")
-                    },
-                ),
-            ));
-        };
-
-        let q_init = match &options.q_init {
-            Some(q) => {
-                limits
-                    .check(q)
-                    .map_err(|e| bad(file, format!("--q-init: {e}")))?;
-                (q.clone(), "--q-init".to_owned())
-            }
-            None => initial_joints(
+            return Err(no_commands_error(
                 reader,
                 file,
-                &options.joint_topic,
-                &limits,
-                scenario.as_ref(),
-                first_nanos,
-                &mut warnings,
-            )?,
+                options,
+                &command_source,
+                &commands_by_phase,
+            ));
         };
-
+        let q_init = start_joints(
+            reader,
+            file,
+            options,
+            &tube_set.0,
+            scenario.as_ref(),
+            first_nanos,
+            &mut warnings,
+        )?;
         if let Some(s) = &options.stylus {
-            let mapping = stylus_mapping(
+            let (mapping, home_mm) = stylus_mapping(
                 s,
                 &tube_set.0,
                 &q_init.0,
@@ -268,25 +201,13 @@ impl Session {
                 scenario.as_ref(),
             )?;
             for c in &mut commands {
-                c.point_mm = mapping.tip_mm(&c.point_mm);
+                c.point_mm = Vector3::from(mapping.tip_mm(home_mm, c.point_mm.into()));
             }
         }
-
         let (copies, cameras) =
             copies_and_cameras(reader, file, &options.event_topic, &mut warnings)?;
         if let Some(t) = reader.truncation() {
-            let last_s = commands.last().map_or(0.0, |c| {
-                c.log_time_nanos.saturating_sub(first_nanos) as f64 * 1e-9
-            });
-            warnings.push(format!(
-                "{} is truncated ({}; complete records up to byte {} of {}); replaying the {} tip \
-                 commands of the replayed phases that are readable ({last_s:.2} s from the first)",
-                file.display(),
-                t.reason,
-                t.bytes_readable,
-                t.bytes_total,
-                commands.len()
-            ));
+            warnings.note(truncation_warning(file, t, &commands, first_nanos));
         }
         let start_time_nanos = metadata
             .as_ref()
@@ -294,19 +215,10 @@ impl Session {
             .filter(|&t| t > 0)
             .or(reader.info().start_time_nanos)
             .unwrap_or(first_nanos);
-        let extra_metadata = reader
-            .info()
-            .metadata
-            .iter()
-            .filter(|(name, _)| {
-                name != ctr_formats::SESSION_METADATA && name != ctr_formats::RECORDING_STATS
-            })
-            .cloned()
-            .collect();
         Ok(Self {
             file: file.to_path_buf(),
+            extra_metadata: extra_metadata(reader),
             metadata,
-            extra_metadata,
             truncation: reader.truncation().cloned(),
             tube_set,
             settings,
@@ -322,10 +234,232 @@ impl Session {
             warnings,
         })
     }
+
+    /// The readable commands per phase name, in name order (as `summary.json` lists them).
+    pub fn commands_by_phase_name(&self) -> BTreeMap<&'static str, usize> {
+        by_phase_name(&self.commands_by_phase)
+    }
 }
 
-/// The tube set (`--tube-set`, else the session's) and the controller settings (`--settings`,
-/// else the session's, else the paper's for the tube set), each with where it came from.
+/// Counts per phase keyed by the phase's name, in name order.
+fn by_phase_name(counts: &BTreeMap<Phase, usize>) -> BTreeMap<&'static str, usize> {
+    counts.iter().map(|(p, c)| (p.name(), *c)).collect()
+}
+
+/// Step 1: the session's `session` metadata, if it has a usable one (an unusable one is
+/// ignored with a warning).
+fn usable_metadata(reader: &SessionReader, warnings: &mut Warnings) -> Option<SessionMetadata> {
+    match reader.session_metadata() {
+        Some(Ok(m)) => Some(m),
+        Some(Err(e)) => {
+            warnings.note(format!(
+                "the `session` metadata is unusable ({e}); ignoring it"
+            ));
+            None
+        }
+        None => None,
+    }
+}
+
+/// Step 2: the simulated scenario the metadata carries, if any (one that does not parse is
+/// ignored with a warning).
+fn metadata_scenario(
+    metadata: Option<&SessionMetadata>,
+    warnings: &mut Warnings,
+) -> Option<RecordedScenario> {
+    let text = &metadata.filter(|m| !m.scenario.trim().is_empty())?.scenario;
+    match RecordedScenario::from_toml_str(text, "session metadata") {
+        Ok(s) => Some(s),
+        Err(e) => {
+            warnings.note(format!("ignoring the session's scenario: {e}"));
+            None
+        }
+    }
+}
+
+/// Step 4: the phases from the session events (none, with a warning: the whole session is one
+/// phase).
+fn read_phases(
+    reader: &SessionReader,
+    file: &Path,
+    options: &InputOptions,
+    warnings: &mut Warnings,
+) -> Result<PhaseTimeline> {
+    let events =
+        decoded_if_present::<SessionEvent>(reader, file, &options.event_topic)?.unwrap_or_default();
+    let phases = PhaseTimeline::from_events(
+        events
+            .iter()
+            .map(|e| (e.log_time_nanos, e.msg.event.as_str())),
+    );
+    if phases.is_empty() {
+        warnings.note(format!(
+            "no phase events on {}: replaying every command as one phase `{}`",
+            options.event_topic,
+            Phase::Session.name()
+        ));
+    }
+    Ok(phases)
+}
+
+/// Whether the commands of `phase` are replayed: a chosen phase, or any when the session has
+/// no phase events.
+fn is_replayed(phases: &PhaseTimeline, options: &InputOptions, phase: Phase) -> bool {
+    phases.is_empty() || options.phases.contains(&phase)
+}
+
+/// Step 5: every readable tip command (from the tip-command topic, or sampled from the stylus
+/// in the replayed phases at the controller rate), phases not yet set; with what they were read
+/// from.
+fn read_commands(
+    reader: &SessionReader,
+    file: &Path,
+    options: &InputOptions,
+    phases: &PhaseTimeline,
+    scenario: Option<&RecordedScenario>,
+    warnings: &mut Warnings,
+) -> Result<(Vec<TimedPoint>, String)> {
+    match &options.stylus {
+        None => {
+            let (points, dropped) = tip_commands(reader, file, &options.tip_topic)?;
+            if dropped > 0 {
+                warnings.note(format!(
+                    "{dropped} tip commands on {} are not finite; left out",
+                    options.tip_topic
+                ));
+            }
+            Ok((points, options.tip_topic.clone()))
+        }
+        Some(s) => {
+            let rate_hz = s
+                .rate_hz
+                .or(scenario.map(|sc| sc.controller_rate_hz))
+                .unwrap_or(DEFAULT_CONTROLLER_RATE_HZ);
+            let period_nanos = (1e9 / rate_hz).round() as u64;
+            let keep = |t: u64| is_replayed(phases, options, phases.phase_at(t));
+            let samples = stylus_samples(reader, file, &s.topic, period_nanos, &keep)?;
+            Ok((samples, format!("{} through the stylus mapping", s.topic)))
+        }
+    }
+}
+
+/// Step 6: the commands of the replayed phases, each with its phase set, and the readable
+/// commands per phase (replayed or not).
+fn replayed_commands(
+    mut all: Vec<TimedPoint>,
+    phases: &PhaseTimeline,
+    options: &InputOptions,
+) -> (Vec<TimedPoint>, BTreeMap<Phase, usize>) {
+    let mut by_phase = BTreeMap::new();
+    for p in &mut all {
+        p.phase = phases.phase_at(p.log_time_nanos);
+        *by_phase.entry(p.phase).or_insert(0) += 1;
+    }
+    let replayed = all
+        .into_iter()
+        .filter(|p| is_replayed(phases, options, p.phase))
+        .collect();
+    (replayed, by_phase)
+}
+
+/// The error for no tip commands in the replayed phases: which phases have how many.
+fn no_commands_error(
+    reader: &SessionReader,
+    file: &Path,
+    options: &InputOptions,
+    command_source: &str,
+    commands_by_phase: &BTreeMap<Phase, usize>,
+) -> ReplayError {
+    let truncated_note = reader.truncation().map_or(String::new(), |t| {
+        format!(" (the file is truncated: {})", t.reason)
+    });
+    let found: Vec<String> = by_phase_name(commands_by_phase)
+        .iter()
+        .map(|(p, c)| format!("{p} {c}"))
+        .collect();
+    let chosen: Vec<&str> = options.phases.iter().map(|p| p.name()).collect();
+    bad_unless(
+        file,
+        format!(
+            "no tip commands in the phases {} on {command_source} (found: {}){truncated_note}",
+            chosen.join(", "),
+            if found.is_empty() {
+                "none".into()
+            } else {
+                found.join(", ")
+            },
+        ),
+        Remedy::Phases,
+    )
+}
+
+/// Step 7: the initial joint values (given, else the session's, see [`initial_joints`]) and
+/// where they came from.
+fn start_joints(
+    reader: &SessionReader,
+    file: &Path,
+    options: &InputOptions,
+    tube_set: &TubeSet,
+    scenario: Option<&RecordedScenario>,
+    first_nanos: u64,
+    warnings: &mut Warnings,
+) -> Result<(Vec<f64>, String)> {
+    let limits = JointLimits::new(tube_set);
+    match &options.q_init {
+        Some(q) => {
+            limits
+                .check(q)
+                .map_err(|e| ReplayError::bad_setting("q_init", e.to_string()))?;
+            Ok((q.clone(), "--q-init".to_owned()))
+        }
+        None => initial_joints(
+            reader,
+            file,
+            &options.joint_topic,
+            &limits,
+            scenario,
+            first_nanos,
+            warnings,
+        ),
+    }
+}
+
+/// The warning for a truncated file: how much of it is readable and what is replayed.
+fn truncation_warning(
+    file: &Path,
+    t: &Truncation,
+    commands: &[TimedPoint],
+    first_nanos: u64,
+) -> String {
+    let last_s = commands.last().map_or(0.0, |c| {
+        c.log_time_nanos.saturating_sub(first_nanos) as f64 * 1e-9
+    });
+    format!(
+        "{} is truncated ({}; complete records up to byte {} of {}); replaying the {} tip \
+         commands of the replayed phases that are readable ({last_s:.2} s from the first)",
+        file.display(),
+        t.reason,
+        t.bytes_readable,
+        t.bytes_total,
+        commands.len()
+    )
+}
+
+/// The session's metadata records other than `session` and `recording_stats`.
+fn extra_metadata(reader: &SessionReader) -> Vec<(String, BTreeMap<String, String>)> {
+    reader
+        .info()
+        .metadata
+        .iter()
+        .filter(|(name, _)| {
+            name != ctr_formats::SESSION_METADATA && name != ctr_formats::RECORDING_STATS
+        })
+        .cloned()
+        .collect()
+}
+
+/// Step 3: the tube set (given, else the session's) and the controller settings (given, else
+/// the session's, else the paper's for the tube set), each with where it came from.
 fn tube_set_and_settings(
     file: &Path,
     options: &InputOptions,
@@ -364,31 +498,31 @@ fn tube_set_and_settings(
     Ok((tube_set, settings))
 }
 
-/// The stylus mapping: each part from its flag, else the session's metadata or scenario,
-/// else the bench's defaults (unit scales, origin 0, home at the tip at `q_init`).
+/// Step 8 (commands made from the stylus): the stylus mapping and the tip at the stylus
+/// origin, each part as given, else from the session's metadata or scenario, else the bench's
+/// defaults (unit scales, origin 0, home at the tip at `q_init`).
 fn stylus_mapping(
     s: &StylusOptions,
     tube_set: &TubeSet,
     q_init: &[f64],
     metadata: Option<&SessionMetadata>,
-    scenario: Option<&Scenario>,
-) -> Result<StylusMapping> {
-    let scale = |flag: Option<f64>, meta: Option<f64>| flag.or(meta).unwrap_or(1.0);
+    scenario: Option<&RecordedScenario>,
+) -> Result<(StylusMapping, [f64; 3])> {
+    let scale = |given: Option<f64>, meta: Option<f64>| given.or(meta).unwrap_or(1.0);
     let home_mm = match s.home_mm {
-        Some(h) => Vector3::from(h),
+        Some(h) => h,
         None => {
             let model = Model::new(tube_set.clone(), KinematicsSettings::default())?;
-            model.shape(q_init, None, &[])?.tip_mm
+            model.shape(q_init, None, &[])?.tip_mm.into()
         }
     };
-    Ok(StylusMapping {
-        home_mm,
-        origin_mm: Vector3::from(
-            s.origin_mm
-                .or(scenario.map(|sc| sc.stylus.origin_mm))
-                .unwrap_or_default(),
-        ),
+    let mapping = StylusMapping {
+        origin_mm: s
+            .origin_mm
+            .or(scenario.map(|sc| sc.stylus.origin_mm))
+            .unwrap_or_default(),
         scale_xy: scale(s.scale_xy, metadata.map(|m| m.stylus_scale_xy)),
         scale_z: scale(s.scale_z, metadata.map(|m| m.stylus_scale_z)),
-    })
+    };
+    Ok((mapping, home_mm))
 }

@@ -11,7 +11,6 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use ctr_bench::Camera;
 use ctr_formats::msgs::{
     CompressedImage, ControllerStep, Header, JointState, Path as PathMsg, Point, PointStamped,
 };
@@ -21,7 +20,7 @@ use ctr_robot::Model;
 use super::BagConfig;
 use super::commands::MM_PER_M;
 use super::input::Session;
-use super::render::{Slot, SlotOutput, render_slots};
+use super::render::{SimCamera, Slot, SlotOutput, render_slots};
 use super::run::{ControllerRun, Waypoint};
 use crate::error::Result;
 
@@ -38,7 +37,7 @@ pub struct OutputContext<'a> {
     /// The frame and backbone times.
     pub slots: &'a [Slot],
     /// The cameras to render through (`None`: no frames).
-    pub cameras: Option<&'a [Camera]>,
+    pub cameras: Option<&'a [SimCamera]>,
     /// The robot model.
     pub model: &'a Model,
     /// The `replay` metadata record, without the controller's entries.
@@ -65,8 +64,8 @@ enum Item {
 }
 
 /// `sensor_msgs/JointState` of `q` (`l` in m, `a` in rad) with the velocity from the previous
-/// command `dt_s` earlier (zero without one). (The bench's `joint_state` assumes commands 1 ms
-/// apart; a replay's are a waypoint apart.)
+/// command `dt_s` earlier (zero without one). ([`ctr_robot::msgs::joint_state`] assumes
+/// commands 1 ms apart, as on the bench; a replay's are a waypoint apart.)
 fn joint_state(q: &[f64], previous: Option<(&[f64], f64)>, stamp_nanos: u64) -> JointState {
     let n = q.len() / 2;
     let si = |k: usize, v: f64| if k < n { v / MM_PER_M } else { v };
@@ -312,7 +311,16 @@ pub fn replay_metadata(
                 },
             ),
         ),
-        ("phases", config.input_options.phases.join(",")),
+        (
+            "phases",
+            config
+                .input_options
+                .phases
+                .iter()
+                .map(|p| p.name())
+                .collect::<Vec<_>>()
+                .join(","),
+        ),
         ("tip_commands", session.command_source.clone()),
         ("waypoints", waypoints.to_string()),
         ("tube_set", tube_set.to_toml()),

@@ -2,88 +2,52 @@
 //! chosen phases, optionally decimated to the simulation study's spacing (0.9 ± 0.1 mm).
 //!
 //! A phase starts at its event (`calibration_start` → `calibration`, `navigation_start` →
-//! `navigation`, …, see [`PHASE_EVENTS`]) and lasts until the next phase event; a command at
-//! the same time as an event belongs to the phase the event starts. A session without phase
-//! events is one phase, [`SESSION_PHASE`].
+//! `navigation`, …: [`ctr_formats::events::EventKind::starts`]) and lasts until the next phase
+//! event; a command at the same time as an event belongs to the phase the event starts. A
+//! session without phase events is one phase, [`Phase::Session`]. The phases are the typed
+//! [`Phase`] of `ctr-formats` here; their names appear only in the outputs (JSON keys, table
+//! cells) and on the command line.
 
+use ctr_formats::events::Phase;
 use nalgebra::Vector3;
 
 use crate::paths::PathSettings;
 use ctr_rng::Rng;
 
-/// Each phase event and the phase it starts.
-pub const PHASE_EVENTS: [(&str, &str); 7] = [
-    ("background_start", "background"),
-    ("insertion", "settle"),
-    ("calibration_start", "calibration"),
-    ("calibration_end", "homing"),
-    ("navigation_start", "navigation"),
-    ("manipulation_start", "manipulation"),
-    ("session_end", "ended"),
-];
-
-/// The phase of a session without phase events, and of anything before the first one.
-pub const SESSION_PHASE: &str = "session";
-
-/// The phases replayed by default (Section V-B: navigation, then manipulation).
-pub const DEFAULT_PHASES: [&str; 2] = ["navigation", "manipulation"];
-
-/// Every phase name `--phases` accepts.
-pub const KNOWN_PHASES: [&str; 8] = [
-    "background",
-    "settle",
-    "calibration",
-    "homing",
-    "navigation",
-    "manipulation",
-    "ended",
-    SESSION_PHASE,
-];
-
-/// The phase name of `name` as a `'static` string, if it is one of [`KNOWN_PHASES`].
-pub fn known_phase(name: &str) -> Option<&'static str> {
-    KNOWN_PHASES.iter().copied().find(|p| *p == name)
-}
-
 /// When each phase starts (log time, ns), in time order.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct PhaseTimeline {
-    starts: Vec<(u64, &'static str)>,
+    starts: Vec<(u64, Phase)>,
 }
 
 impl PhaseTimeline {
     /// The phases started by the phase events among `events` (`(log time, event name)`);
     /// other events are ignored.
     pub fn from_events<'a>(events: impl IntoIterator<Item = (u64, &'a str)>) -> Self {
-        let mut starts: Vec<(u64, &'static str)> = events
+        let mut starts: Vec<(u64, Phase)> = events
             .into_iter()
-            .filter_map(|(t, name)| {
-                PHASE_EVENTS
-                    .iter()
-                    .find(|(event, _)| *event == name)
-                    .map(|(_, phase)| (t, *phase))
-            })
+            .filter_map(|(t, name)| Phase::started_by(name).map(|phase| (t, phase)))
             .collect();
         starts.sort_by_key(|(t, _)| *t);
         Self { starts }
     }
 
-    /// Whether there are no phase events (the whole session is [`SESSION_PHASE`]).
+    /// Whether there are no phase events (the whole session is [`Phase::Session`]).
     pub fn is_empty(&self) -> bool {
         self.starts.is_empty()
     }
 
     /// The phase at log time `t_nanos`.
-    pub fn phase_at(&self, t_nanos: u64) -> &'static str {
+    pub fn phase_at(&self, t_nanos: u64) -> Phase {
         let k = self.starts.partition_point(|(t, _)| *t <= t_nanos);
         match k {
-            0 => SESSION_PHASE,
+            0 => Phase::Session,
             _ => self.starts[k - 1].1,
         }
     }
 
     /// The first start of `phase`, if it has one.
-    pub fn start_of(&self, phase: &str) -> Option<u64> {
+    pub fn start_of(&self, phase: Phase) -> Option<u64> {
         self.starts
             .iter()
             .find(|(_, p)| *p == phase)
@@ -91,7 +55,7 @@ impl PhaseTimeline {
     }
 
     /// The phase starts, in time order.
-    pub fn starts(&self) -> &[(u64, &'static str)] {
+    pub fn starts(&self) -> &[(u64, Phase)] {
         &self.starts
     }
 }
@@ -108,7 +72,7 @@ pub struct TimedPoint {
     /// The position (mm).
     pub point_mm: Vector3<f64>,
     /// Its phase.
-    pub phase: &'static str,
+    pub phase: Phase,
 }
 
 /// Decimation of the commands to the simulation study's waypoint spacing.
@@ -196,7 +160,7 @@ mod tests {
             publish_time_nanos: t,
             stamp_nanos: t,
             point_mm: Vector3::new(x, 0.0, 0.0),
-            phase: "navigation",
+            phase: Phase::Navigation,
         }
     }
 
@@ -242,15 +206,13 @@ mod tests {
             (30, "calibration_point"),
             (80, "manipulation_start"),
         ]);
-        assert_eq!(tl.phase_at(5), SESSION_PHASE);
-        assert_eq!(tl.phase_at(10), "calibration");
-        assert_eq!(tl.phase_at(49), "calibration");
-        assert_eq!(tl.phase_at(50), "navigation");
-        assert_eq!(tl.phase_at(1000), "manipulation");
-        assert_eq!(tl.start_of("navigation"), Some(50));
-        assert_eq!(tl.start_of("homing"), None);
+        assert_eq!(tl.phase_at(5), Phase::Session);
+        assert_eq!(tl.phase_at(10), Phase::Calibration);
+        assert_eq!(tl.phase_at(49), Phase::Calibration);
+        assert_eq!(tl.phase_at(50), Phase::Navigation);
+        assert_eq!(tl.phase_at(1000), Phase::Manipulation);
+        assert_eq!(tl.start_of(Phase::Navigation), Some(50));
+        assert_eq!(tl.start_of(Phase::Homing), None);
         assert!(PhaseTimeline::from_events([(1, "calibration_point")]).is_empty());
-        assert_eq!(known_phase("navigation"), Some("navigation"));
-        assert_eq!(known_phase("nav"), None);
     }
 }

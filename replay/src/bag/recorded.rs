@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use ctr_formats::msgs::{CameraCalibration, CameraInfo, CompressedImage};
-use ctr_formats::{RawMessage, RosMessage, SessionReader, topics};
+use ctr_formats::{RawMessage, RosMessage, SessionReader, Warnings, topics};
 
 use super::commands::decoded_if_present;
 use crate::error::Result;
@@ -35,12 +35,13 @@ pub struct RecordedCamera {
 }
 
 /// The messages every replay copies (events, `/tf_static`, camera info and calibration
-/// channels) and the cameras (calibration channels with their image topics' frame times).
+/// channels) and the cameras (calibration channels with their image topics' frame times); a
+/// camera without an image topic is kept without frames, with a warning.
 pub(crate) fn copies_and_cameras(
     reader: &SessionReader,
     file: &Path,
     event_topic: &str,
-    warnings: &mut Vec<String>,
+    warnings: &mut Warnings,
 ) -> Result<(Vec<RawMessage>, Vec<RecordedCamera>)> {
     let channels = &reader.info().channels;
     let of_type = |ty: &str| -> Vec<&str> {
@@ -83,10 +84,10 @@ pub(crate) fn copies_and_cameras(
                 })
                 .collect(),
             None => {
-                warnings.push(format!(
-                    "camera {}: no image topic {image_topic}; no frame times for it",
-                    calibration.msg.camera
-                ));
+                warnings.push(
+                    format!("camera {}", calibration.msg.camera),
+                    format!("no image topic {image_topic}; no frame times for it"),
+                );
                 Vec::new()
             }
         };

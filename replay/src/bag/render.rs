@@ -6,54 +6,111 @@
 //! the background phase (robot not inserted) are rendered without the robot; other frames
 //! before the first waypoint, where the replayed robot has no state, are left out. A session
 //! without camera frames gets a backbone every [`BACKBONE_EVERY_WAYPOINTS`] waypoints.
+//!
+//! The backbone and the frames are the simulated bench's (`ctr-bench`: its backbone sampling
+//! and renderer), behind the default feature `render`. Built without it, the slots are planned
+//! as always but publish nothing (no `/ctr/backbone`, no frames), and rendering is refused
+//! ([`render_unavailable`]).
 
+#[cfg(feature = "render")]
 use ctr_bench::outputs::backbone_path;
+#[cfg(feature = "render")]
 use ctr_bench::scene::BACKBONE_SPACING_MM;
-use ctr_bench::{Backbone, Camera, CameraModel, RenderSettings, Scene};
+#[cfg(feature = "render")]
+use ctr_bench::{Backbone, CameraGeometry, RenderSettings, Scene};
+#[cfg(feature = "render")]
+use ctr_formats::Warnings;
+use ctr_formats::events::Phase;
 use ctr_formats::msgs::{CompressedImage, Path as PathMsg};
 use ctr_robot::Model;
+#[cfg(feature = "render")]
 use rayon::prelude::*;
 
 use super::input::{FrameTime, Session};
 use super::run::{ControllerRun, Waypoint};
-use crate::error::Result;
+use crate::error::{ReplayError, Result};
+#[cfg(feature = "render")]
 use ctr_rng::Rng;
+
+/// A camera to render through: the simulated bench's.
+#[cfg(feature = "render")]
+pub use ctr_bench::SimCamera;
+
+/// A camera to render through; built without the `render` feature there are none.
+#[cfg(not(feature = "render"))]
+#[derive(Clone, Debug)]
+pub enum SimCamera {}
 
 /// Without camera frames, a backbone is published every this many waypoints (and at the last).
 pub const BACKBONE_EVERY_WAYPOINTS: usize = 10;
 
 /// The random stream of the cameras' background and noise seeds (per camera index).
+#[cfg(feature = "render")]
 const LOOK_STREAM: u64 = 0x5EE_0000;
 
 /// The phase whose frames show no robot.
-const NOT_INSERTED_PHASE: &str = "background";
+const NOT_INSERTED_PHASE: Phase = Phase::Background;
 
-/// The cameras to render through, one per recorded camera of `session` (same order).
+/// The error for rendering in a build without the `render` feature.
+pub fn render_unavailable() -> ReplayError {
+    ReplayError::bad_setting("render", "built without the `render` feature")
+}
+
+/// The cameras to render through, one per recorded camera of `session` (same order). The
+/// look of each comes from the camera of the same name in the session's scenario (read in
+/// full, as the bench reads it; a scenario the bench does not accept is ignored, with a
+/// warning in `warnings`).
 ///
 /// # Errors
 ///
 /// A recorded projection that is not a camera (names the camera).
-pub fn build_cameras(session: &Session) -> Result<Vec<Camera>> {
+#[cfg(feature = "render")]
+pub fn build_cameras(session: &Session, warnings: &mut Warnings) -> Result<Vec<SimCamera>> {
+    let scenario = session.scenario.as_ref().and_then(|_| {
+        let text = &session.metadata.as_ref()?.scenario;
+        match ctr_bench::Scenario::from_toml_str(text, "session metadata") {
+            Ok(s) => Some(s),
+            Err(e) => {
+                warnings.note(format!(
+                    "rendering without the session's scenario camera look: {e}"
+                ));
+                None
+            }
+        }
+    });
     session
         .cameras
         .iter()
         .enumerate()
         .map(|(index, rec)| {
             let c = &rec.calibration;
-            let look = session.scenario.as_ref().and_then(|s| {
+            let look = scenario.as_ref().and_then(|s| {
                 let cfg = s.cameras.iter().find(|cfg| cfg.name() == c.camera)?;
                 let seed = Rng::new(s.seed, LOOK_STREAM + index as u64).next_u64();
                 Some(RenderSettings::from_config(cfg, seed))
             });
             Ok(match look {
-                Some(settings) => Camera::new(
-                    CameraModel::from_projection(&c.camera, c.width, c.height, &c.projection)?,
+                Some(settings) => SimCamera::new(
+                    CameraGeometry::from_projection(&c.camera, c.width, c.height, &c.projection)?,
                     settings,
                 ),
-                None => Camera::from_projection(&c.camera, c.width, c.height, &c.projection)?,
+                None => SimCamera::from_projection(&c.camera, c.width, c.height, &c.projection)?,
             })
         })
         .collect()
+}
+
+/// Built without the `render` feature: no cameras.
+///
+/// # Errors
+///
+/// Always: [`render_unavailable`].
+#[cfg(not(feature = "render"))]
+pub fn build_cameras(
+    _session: &Session,
+    _warnings: &mut ctr_formats::Warnings,
+) -> Result<Vec<SimCamera>> {
+    Err(render_unavailable())
 }
 
 /// One time at which frames are taken (or a backbone is published).
@@ -125,7 +182,8 @@ pub fn plan_slots(session: &Session, waypoints: &[Waypoint], render: bool) -> Ve
 /// What a slot publishes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SlotOutput {
-    /// The backbone (`None` in the background phase).
+    /// The backbone (`None` in the background phase, and built without the `render`
+    /// feature).
     pub backbone: Option<PathMsg>,
     /// The rendered frames: camera index, times, image.
     pub images: Vec<(usize, FrameTime, CompressedImage)>,
@@ -137,12 +195,13 @@ pub struct SlotOutput {
 /// # Errors
 ///
 /// The model's error for joint values it cannot evaluate, a JPEG that does not encode.
+#[cfg(feature = "render")]
 pub fn render_slots(
     model: &Model,
     run: &ControllerRun,
     waypoints: &[Waypoint],
     slots: &[Slot],
-    cameras: Option<&[Camera]>,
+    cameras: Option<&[SimCamera]>,
     on_slot: &(dyn Fn(usize) + Sync),
 ) -> Result<Vec<SlotOutput>> {
     slots
@@ -175,4 +234,30 @@ pub fn render_slots(
             })
         })
         .collect()
+}
+
+/// Built without the `render` feature: nothing for every slot (no backbone, no frames).
+///
+/// # Errors
+///
+/// None; the signature is that of the build with the feature.
+#[cfg(not(feature = "render"))]
+pub fn render_slots(
+    _model: &Model,
+    _run: &ControllerRun,
+    _waypoints: &[Waypoint],
+    slots: &[Slot],
+    _cameras: Option<&[SimCamera]>,
+    on_slot: &(dyn Fn(usize) + Sync),
+) -> Result<Vec<SlotOutput>> {
+    Ok(slots
+        .iter()
+        .map(|_| {
+            on_slot(0);
+            SlotOutput {
+                backbone: None,
+                images: Vec::new(),
+            }
+        })
+        .collect())
 }

@@ -1,19 +1,21 @@
-//! One controller over a replay's waypoints (Algorithm 1 from the session's initial joint
-//! values): a step per waypoint with the target and the desired-shape point given, the step
-//! records, the `ControllerStep` messages, and the desired shape as a path at the session's
-//! desired-shape rate, before every camera frame and at the last waypoint. A step the
-//! controller refuses is recorded (status `error: …`, the robot stays where it is) and the
-//! replay goes on, as on the bench.
+//! One controller's run over a replay's waypoints ([`run_controller`], a [`ControllerRun`]:
+//! Algorithm 1 from the session's initial joint values): a step per waypoint with the target
+//! and the desired-shape point given, the step records ([`StepRecord`]), the `ControllerStep`
+//! messages, and the desired shape as a path at the session's desired-shape rate, before every
+//! camera frame and at the last waypoint. A step the controller refuses is recorded (its
+//! reason in the record's `error`, status `error: …` in the message; the robot stays where it
+//! is) and the replay goes on, as on the bench.
 
 use std::time::{Duration, Instant};
 
-use ctr_bench::outputs::{desired_path, failed_step_message, step_message};
 use ctr_formats::msgs::{ControllerStep, Header, Path as PathMsg};
+use ctr_robot::msgs::{desired_path, failed_step_message, step_message};
 use ctr_robot::{ControllerKind, ControllerSettings, JointLimits, Model, ShapeControl};
 use nalgebra::Vector3;
 
 use super::phases::TimedPoint;
 use crate::error::Result;
+pub use crate::steps::StepRecord;
 
 /// One waypoint of a replay: a tip command and the desired-shape point appended with it.
 #[derive(Clone, Debug, PartialEq)]
@@ -24,34 +26,7 @@ pub struct Waypoint {
     pub desired_mm: Vector3<f64>,
 }
 
-/// What one controller did at one waypoint.
-#[derive(Clone, Debug, PartialEq)]
-pub struct StepRecord {
-    /// Waypoint index (0-based).
-    pub waypoint: u32,
-    /// The controller whose step was applied (`dls` on a fallback), `-` when it failed.
-    pub used: String,
-    /// Whether Algorithm 1 fell back to DLS.
-    pub fallback: bool,
-    /// The QP's status, `dls` for the DLS controller, `error: …` for a refused step.
-    pub status: String,
-    /// DLS iterations (0 when DLS did not run).
-    pub dls_iterations: u32,
-    /// Tip error after the step (mm).
-    pub tip_error_mm: f64,
-    /// Shape error at the controller's m points (mm); NaN for a refused step.
-    pub shape_error_points_mm: f64,
-    /// Evaluation shape error, mean over the backbone every 1 mm (mm); NaN for a refused step.
-    pub shape_error_mm: f64,
-    /// Wall time of the step (ms).
-    pub solve_time_ms: f64,
-    /// The tip after the step (mm).
-    pub tip_mm: [f64; 3],
-    /// Joint values after the step (mm, rad).
-    pub q: Vec<f64>,
-}
-
-/// One controller's replay.
+/// One controller's run: its pass over the replay's waypoints.
 #[derive(Clone, Debug)]
 pub struct ControllerRun {
     /// The controller.
@@ -82,7 +57,7 @@ impl ControllerRun {
     }
 }
 
-/// What a run needs besides the waypoints.
+/// What a controller run needs besides the controller and the waypoints.
 #[derive(Clone, Copy, Debug)]
 pub struct RunSetup<'a> {
     /// The robot model.
@@ -133,19 +108,7 @@ pub fn run_controller(
         match ctl.step_with_desired(target, w.desired_mm) {
             Ok(r) => {
                 messages.push(step_message(&r, header, index));
-                steps.push(StepRecord {
-                    waypoint: index,
-                    used: r.used.key().into(),
-                    fallback: r.fallback,
-                    status: r.qp_status.map_or("dls", |s| s.as_str()).into(),
-                    dls_iterations: r.dls_iterations,
-                    tip_error_mm: r.tip_error_mm,
-                    shape_error_points_mm: r.shape_error_points_mm,
-                    shape_error_mm: r.shape_error_mm,
-                    solve_time_ms: r.solve_time.as_secs_f64() * 1e3,
-                    tip_mm: [r.tip_mm.x, r.tip_mm.y, r.tip_mm.z],
-                    q: r.q,
-                });
+                steps.push(StepRecord::from_report(index, r));
             }
             Err(err) => {
                 let tip = setup.model.shape(ctl.q(), None, &[]).ok().map(|s| s.tip_mm);
@@ -158,19 +121,13 @@ pub fn run_controller(
                     header,
                     index,
                 ));
-                steps.push(StepRecord {
-                    waypoint: index,
-                    used: "-".into(),
-                    fallback: false,
-                    status: format!("error: {reason}"),
-                    dls_iterations: 0,
+                steps.push(StepRecord::refused(
+                    index,
+                    reason,
+                    tip,
                     tip_error_mm,
-                    shape_error_points_mm: f64::NAN,
-                    shape_error_mm: f64::NAN,
-                    solve_time_ms: 0.0,
-                    tip_mm: tip.map_or([f64::NAN; 3], |p| [p.x, p.y, p.z]),
-                    q: ctl.q().to_vec(),
-                });
+                    ctl.q().to_vec(),
+                ));
             }
         }
         let t = w.command.log_time_nanos;

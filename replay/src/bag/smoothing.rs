@@ -81,9 +81,10 @@ impl KernelSmoother {
     /// [`ReplayError::BadSetting`] when λ is not positive (or NaN).
     pub fn new(bandwidth_mm: f64) -> Result<Self> {
         if bandwidth_mm.is_nan() || bandwidth_mm <= 0.0 {
-            return Err(ReplayError::BadSetting(format!(
-                "--bandwidth-mm {bandwidth_mm}: the kernel bandwidth must be positive"
-            )));
+            return Err(ReplayError::bad_setting(
+                "bandwidth_mm",
+                format!("{bandwidth_mm}: the kernel bandwidth must be positive"),
+            ));
         }
         Ok(Self {
             bandwidth_mm,

@@ -1,31 +1,31 @@
 //! A replay's tables and summary: `steps.parquet` and `steps.csv` (one row per controller and
-//! waypoint) and `summary.json` (per controller key: waypoints, tip and shape error maximum
-//! and mean, fallbacks, time per waypoint, also split by phase; plus the replay speed and the
-//! shape-error reduction against DLS; `meta`: what was replayed, from which file, with which
-//! settings, how fast).
+//! waypoint, [`steps_table`]) and `summary.json` (per controller key: waypoints, tip and shape
+//! error maximum and mean, fallbacks, time per waypoint, also split by phase; plus the replay
+//! speed and the shape-error reduction against DLS; `meta`: what was replayed, from which
+//! file, with which settings, how fast).
+//!
+//! The steps table's rows are the same [`StepRecord`]s as the study's waypoint table, so both
+//! write the QP's status as `qp_status` (`-` for DLS). Since issue 11 the steps table has
+//! `qp_status` and `error` where it had `status` (which was `dls` for DLS and `error: <reason>`
+//! for a refused step): a refused step has `qp_status` `-` and its reason in `error`, which is
+//! empty for every step that ran. Every other column is as before.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Duration;
 
-use polars::prelude::{Column, DataFrame};
+use ctr_robot::{ControllerKind, reduction_pct};
+use ctr_tables::Table;
 use serde::Serialize;
 
 use super::input::Session;
+use super::phases::TimedPoint;
 use super::run::{ControllerRun, Waypoint};
 use super::{BagConfig, ReplayOutput};
 use crate::error::Result;
-use crate::study::output::{mean, median, output_error, write_frame, write_text};
-use crate::study::records::MeanMedian;
-
-/// Maximum and mean.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct MaxMean {
-    /// Maximum (NaN, `null` in JSON, when there is nothing).
-    pub max: f64,
-    /// Mean.
-    pub mean: f64,
-}
+use crate::files::{write_summary_json, write_table};
+pub use crate::stats::{MaxMean, MeanMedian};
+use crate::steps::{StepRecord, joint_columns, metric_columns, xyz_columns};
 
 /// One controller over some waypoints (all, or one phase's).
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -40,7 +40,7 @@ pub struct PhaseSummary {
     pub fallback_pct: f64,
     /// Step wall time (ms).
     pub time_per_waypoint_ms: MeanMedian,
-    /// Steps the controller refused (status `error: …`).
+    /// Steps the controller refused (a non-empty `error` in the steps table).
     pub failed_steps: u64,
     /// `(max shape error of DLS − this one's) / DLS's · 100` over the same waypoints; `None`
     /// for DLS itself or when DLS was not replayed.
@@ -62,42 +62,31 @@ pub struct ControllerSummary {
     pub frames_per_s: Option<f64>,
 }
 
-fn summarize_steps(runs: &ControllerRun, indices: &[usize]) -> PhaseSummary {
-    let steps: Vec<_> = indices.iter().filter_map(|&k| runs.steps.get(k)).collect();
-    let ran: Vec<_> = steps
-        .iter()
-        .filter(|s| !s.status.starts_with("error"))
-        .collect();
-    let max_mean = |f: &dyn Fn(&&&super::run::StepRecord) -> f64| {
-        let v: Vec<f64> = ran.iter().map(f).filter(|x| x.is_finite()).collect();
-        MaxMean {
-            max: v.iter().copied().fold(f64::NAN, f64::max),
-            mean: mean(&v),
-        }
-    };
+/// The summary of `run`'s steps at the waypoints `indices`.
+fn summarize_steps(run: &ControllerRun, indices: &[usize]) -> PhaseSummary {
+    let steps: Vec<&StepRecord> = indices.iter().filter_map(|&k| run.steps.get(k)).collect();
+    let ran: Vec<&StepRecord> = steps.iter().copied().filter(|s| s.ran()).collect();
     let times: Vec<f64> = ran.iter().map(|s| s.solve_time_ms).collect();
     let fallbacks = steps.iter().filter(|s| s.fallback).count();
     PhaseSummary {
         waypoints: steps.len() as u64,
-        tip_error_mm: max_mean(&|s| s.tip_error_mm),
-        shape_error_mm: max_mean(&|s| s.shape_error_mm),
+        tip_error_mm: MaxMean::of_finite(ran.iter().map(|s| s.tip_error_mm)),
+        shape_error_mm: MaxMean::of_finite(ran.iter().map(|s| s.shape_error_mm)),
         fallback_pct: if steps.is_empty() {
             f64::NAN
         } else {
             100.0 * fallbacks as f64 / steps.len() as f64
         },
-        time_per_waypoint_ms: MeanMedian {
-            mean: mean(&times),
-            median: median(&times),
-        },
+        time_per_waypoint_ms: MeanMedian::of(&times),
         failed_steps: (steps.len() - ran.len()) as u64,
         shape_reduction_pct: None,
     }
 }
 
+/// The reduction of `s`'s maximum shape error against DLS's over the same waypoints
+/// ([`reduction_pct`]).
 fn reduction(dls: &PhaseSummary, s: &PhaseSummary) -> Option<f64> {
-    let (d, e) = (dls.shape_error_mm.max, s.shape_error_mm.max);
-    (d.is_finite() && e.is_finite() && d > 0.0).then(|| (d - e) / d * 100.0)
+    reduction_pct(s.shape_error_mm.max, dls.shape_error_mm.max)
 }
 
 /// The summary of every run over `waypoints`; `frames_per_s` per controller key when
@@ -107,9 +96,10 @@ pub fn summarize(
     waypoints: &[Waypoint],
     frames_per_s: &BTreeMap<String, f64>,
 ) -> BTreeMap<String, ControllerSummary> {
+    // By phase name, the order of the JSON keys.
     let mut by_phase: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
     for (k, w) in waypoints.iter().enumerate() {
-        by_phase.entry(w.command.phase).or_default().push(k);
+        by_phase.entry(w.command.phase.name()).or_default().push(k);
     }
     let all: Vec<usize> = (0..waypoints.len()).collect();
     let mut out: BTreeMap<String, ControllerSummary> = runs
@@ -128,9 +118,9 @@ pub fn summarize(
             (key, summary)
         })
         .collect();
-    if let Some(dls) = out.get(ctr_robot::ControllerKind::Dls.key()).cloned() {
+    if let Some(dls) = out.get(ControllerKind::Dls.key()).cloned() {
         for (key, s) in out.iter_mut() {
-            if key == ctr_robot::ControllerKind::Dls.key() {
+            if key == ControllerKind::Dls.key() {
                 continue;
             }
             s.all.shape_reduction_pct = reduction(&dls.all, &s.all);
@@ -142,103 +132,55 @@ pub fn summarize(
     out
 }
 
-/// The steps table: one row per run and waypoint.
+/// The steps table: one row per controller run and waypoint.
 ///
-/// Columns: `controller waypoint phase log_time_nanos session_time_s status used fallback
-/// dls_iterations tip_error_mm shape_error_points_mm shape_error_mm solve_time_ms target_x_mm
-/// target_y_mm target_z_mm desired_x_mm desired_y_mm desired_z_mm tip_x_mm tip_y_mm tip_z_mm`,
-/// then `l1_mm .. ln_mm a1_rad .. an_rad`.
-pub fn steps_frame(
-    runs: &[ControllerRun],
-    waypoints: &[Waypoint],
-    start_time_nanos: u64,
-) -> polars::prelude::PolarsResult<DataFrame> {
+/// Columns: `controller waypoint phase log_time_nanos session_time_s qp_status error used
+/// fallback dls_iterations tip_error_mm shape_error_points_mm shape_error_mm solve_time_ms
+/// target_x_mm target_y_mm target_z_mm desired_x_mm desired_y_mm desired_z_mm tip_x_mm
+/// tip_y_mm tip_z_mm`, then `l1_mm .. ln_mm a1_rad .. an_rad`. `qp_status` is `-` for DLS
+/// and for a refused step; `error` is the reason of a refused step, empty when it ran.
+pub fn steps_table(runs: &[ControllerRun], waypoints: &[Waypoint], start_time_nanos: u64) -> Table {
     let rows: Vec<(&ControllerRun, usize)> = runs
         .iter()
         .flat_map(|r| (0..r.steps.len().min(waypoints.len())).map(move |k| (r, k)))
         .collect();
-    let f64s = |name: &str, f: &dyn Fn(&ControllerRun, usize) -> f64| {
-        Column::new(
-            name.into(),
-            rows.iter().map(|(r, k)| f(r, *k)).collect::<Vec<f64>>(),
+    let steps: Vec<&StepRecord> = rows.iter().map(|(r, k)| &r.steps[*k]).collect();
+    let commands: Vec<&TimedPoint> = rows.iter().map(|(_, k)| &waypoints[*k].command).collect();
+    let table = Table::new()
+        .str(
+            "controller",
+            rows.iter().map(|(r, _)| r.kind.key().to_owned()),
         )
-    };
-    let strs = |name: &str, f: &dyn Fn(&ControllerRun, usize) -> String| {
-        Column::new(
-            name.into(),
-            rows.iter().map(|(r, k)| f(r, *k)).collect::<Vec<String>>(),
-        )
-    };
-    let mut columns = vec![
-        strs("controller", &|r, _| r.kind.key().into()),
-        Column::new(
-            "waypoint".into(),
-            rows.iter().map(|(_, k)| *k as u32).collect::<Vec<u32>>(),
-        ),
-        strs("phase", &|_, k| waypoints[k].command.phase.into()),
-        Column::new(
-            "log_time_nanos".into(),
-            rows.iter()
-                .map(|(_, k)| waypoints[*k].command.log_time_nanos)
-                .collect::<Vec<u64>>(),
-        ),
-        f64s("session_time_s", &|_, k| {
-            waypoints[k].command.log_time_nanos as f64 * 1e-9 - start_time_nanos as f64 * 1e-9
-        }),
-        strs("status", &|r, k| r.steps[k].status.clone()),
-        strs("used", &|r, k| r.steps[k].used.clone()),
-        Column::new(
-            "fallback".into(),
-            rows.iter()
-                .map(|(r, k)| r.steps[*k].fallback)
-                .collect::<Vec<bool>>(),
-        ),
-        Column::new(
-            "dls_iterations".into(),
-            rows.iter()
-                .map(|(r, k)| r.steps[*k].dls_iterations)
-                .collect::<Vec<u32>>(),
-        ),
-        f64s("tip_error_mm", &|r, k| r.steps[k].tip_error_mm),
-        f64s("shape_error_points_mm", &|r, k| {
-            r.steps[k].shape_error_points_mm
-        }),
-        f64s("shape_error_mm", &|r, k| r.steps[k].shape_error_mm),
-        f64s("solve_time_ms", &|r, k| r.steps[k].solve_time_ms),
-    ];
-    for (axis, name) in ["x", "y", "z"].iter().enumerate() {
-        columns.push(f64s(&format!("target_{name}_mm"), &|_, k| {
-            waypoints[k].command.point_mm[axis]
-        }));
-    }
-    for (axis, name) in ["x", "y", "z"].iter().enumerate() {
-        columns.push(f64s(&format!("desired_{name}_mm"), &|_, k| {
-            waypoints[k].desired_mm[axis]
-        }));
-    }
-    for (axis, name) in ["x", "y", "z"].iter().enumerate() {
-        columns.push(f64s(&format!("tip_{name}_mm"), &|r, k| {
-            r.steps[k].tip_mm[axis]
-        }));
-    }
-    let n = rows
-        .iter()
-        .map(|(r, k)| r.steps[*k].q.len() / 2)
-        .max()
-        .unwrap_or(0);
-    for (offset, letter, unit) in [(0, "l", "mm"), (n, "a", "rad")] {
-        for i in 0..n {
-            let values: Vec<Option<f64>> = rows
+        .u32("waypoint", rows.iter().map(|(_, k)| *k as u32))
+        .str("phase", commands.iter().map(|c| c.phase.name().to_owned()))
+        .u64("log_time_nanos", commands.iter().map(|c| c.log_time_nanos))
+        .f64_exact(
+            "session_time_s",
+            commands
                 .iter()
-                .map(|(r, k)| r.steps[*k].q.get(offset + i).copied())
-                .collect();
-            columns.push(Column::new(
-                format!("{letter}{}_{unit}", i + 1).as_str().into(),
-                values,
-            ));
-        }
-    }
-    DataFrame::new(rows.len(), columns)
+                .map(|c| Some(c.log_time_nanos as f64 * 1e-9 - start_time_nanos as f64 * 1e-9)),
+        )
+        .str(
+            "qp_status",
+            steps.iter().map(|s| s.qp_status_name().to_owned()),
+        )
+        .str(
+            "error",
+            steps.iter().map(|s| s.error.clone().unwrap_or_default()),
+        )
+        .str("used", steps.iter().map(|s| s.used_key().to_owned()))
+        .bool("fallback", steps.iter().map(|s| s.fallback));
+    let table = metric_columns(table, &steps);
+    let targets: Vec<[f64; 3]> = commands.iter().map(|c| c.point_mm.into()).collect();
+    let table = xyz_columns(table, "target", &targets);
+    let desired: Vec<[f64; 3]> = rows
+        .iter()
+        .map(|(_, k)| waypoints[*k].desired_mm.into())
+        .collect();
+    let table = xyz_columns(table, "desired", &desired);
+    let tips: Vec<[f64; 3]> = steps.iter().map(|s| s.tip_mm).collect();
+    let table = xyz_columns(table, "tip", &tips);
+    joint_columns(table, &steps)
 }
 
 /// Writes `steps.parquet`, `steps.csv` and `summary.json` into `dir`; `meta` goes under the
@@ -255,22 +197,12 @@ pub fn write_tables_and_summary(
     summaries: &BTreeMap<String, ControllerSummary>,
     meta: &serde_json::Value,
 ) -> Result<()> {
-    let mut frame = steps_frame(runs, waypoints, start_time_nanos)
-        .map_err(|e| output_error(&dir.join("steps.parquet"), e))?;
-    write_frame(dir, "steps", &mut frame)?;
-    let path = dir.join("summary.json");
-    let mut object = serde_json::Map::new();
-    for (key, s) in summaries {
-        object.insert(
-            key.clone(),
-            serde_json::to_value(s).map_err(|e| output_error(&path, e))?,
-        );
-    }
-    object.insert("meta".into(), meta.clone());
-    let mut text = serde_json::to_string_pretty(&serde_json::Value::Object(object))
-        .map_err(|e| output_error(&path, e))?;
-    text.push('\n');
-    write_text(&path, &text)
+    write_table(
+        dir,
+        "steps",
+        &steps_table(runs, waypoints, start_time_nanos),
+    )?;
+    write_summary_json(&dir.join("summary.json"), summaries, meta)
 }
 
 /// The `"meta"` entry of `summary.json`: what was replayed, from which file, with which
@@ -293,9 +225,9 @@ pub fn summary_meta(
         "desired": config.desired.key(),
         "bandwidth_mm": config.desired.bandwidth_mm(),
         "decimation": config.decimation.map(|d| serde_json::json!({"spacing_min_mm": d.spacing_min_mm, "spacing_max_mm": d.spacing_max_mm, "seed": d.seed})),
-        "phases": config.input_options.phases,
+        "phases": config.input_options.phases.iter().map(|p| p.name()).collect::<Vec<_>>(),
         "tip_commands": session.command_source,
-        "commands_by_phase": session.commands_by_phase,
+        "commands_by_phase": session.commands_by_phase_name(),
         "waypoints": waypoints,
         "tube_set": session.tube_set.0.name,
         "tube_set_source": session.tube_set.1,
@@ -305,7 +237,7 @@ pub fn summary_meta(
         "render": config.render,
         "frames_per_controller": frames_per_run,
         "truncated": session.truncation.as_ref().map(|t| serde_json::json!({"bytes_readable": t.bytes_readable, "bytes_total": t.bytes_total, "reason": t.reason})),
-        "warnings": session.warnings,
+        "warnings": session.warnings.lines(),
         "span_s": span_s,
         "wall_s": wall.as_secs_f64(),
         "real_time_factor": span_s / wall.as_secs_f64().max(1e-9),

@@ -1,16 +1,18 @@
-//! `ctr-replay bag`: arguments, their translation into [`BagConfig`], the progress bar and the
-//! printed summary.
+//! `ctr-replay bag`: arguments, their translation into [`BagConfig`], the library's errors in
+//! the command line's words (the flag of a bad setting in front, the flag that gets round a
+//! refused session after), the progress bar and the printed summary.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, bail};
+use anyhow::{Context, anyhow, bail};
 use clap::{Args, ValueEnum};
-use ctr_replay::bag::phases::{DEFAULT_PHASES, KNOWN_PHASES, known_phase};
+use ctr_formats::events::Phase;
 use ctr_replay::bag::smoothing::PAPER_BANDWIDTH_MM;
 use ctr_replay::bag::{
     BagConfig, Decimation, DesiredMode, InputOptions, ProgressEvent, StylusOptions, run_bag,
 };
+use ctr_replay::error::{Remedy, ReplayError};
 use ctr_robot::ControllerKind;
 use ctr_robot::control::ControllerSettings;
 
@@ -60,7 +62,7 @@ pub struct BagArgs {
     seed: u64,
     /// Phases whose commands are replayed, comma-separated (a session without phase events
     /// is replayed whole).
-    #[arg(long, value_delimiter = ',', default_values_t = DEFAULT_PHASES.map(String::from), value_name = "LIST")]
+    #[arg(long, value_delimiter = ',', default_values_t = Phase::MEASURED.map(|p| p.name().to_owned()), value_name = "LIST")]
     phases: Vec<String>,
     /// Tube set, when the session has none (or to override it): 1, 2 or a TOML file.
     #[arg(long, value_name = "1|2|PATH")]
@@ -92,12 +94,13 @@ pub struct BagArgs {
     #[arg(long, requires = "stylus_topic", value_name = "S")]
     scale_z: Option<f64>,
     /// Stylus origin x,y,z (mm; default: the scenario's, else 0).
+    // `num_args = 1..=3`: `x,y,z` (one argument, split at the commas) or `x y z`.
     #[arg(
         long,
         requires = "stylus_topic",
         value_delimiter = ',',
         allow_negative_numbers = true,
-        num_args = 3,
+        num_args = 1..=3,
         value_name = "MM"
     )]
     stylus_origin_mm: Option<Vec<f64>>,
@@ -107,7 +110,7 @@ pub struct BagArgs {
         requires = "stylus_topic",
         value_delimiter = ',',
         allow_negative_numbers = true,
-        num_args = 3,
+        num_args = 1..=3,
         value_name = "MM"
     )]
     tip_home_mm: Option<Vec<f64>>,
@@ -164,8 +167,9 @@ impl TryFrom<&BagArgs> for BagConfig {
             .phases
             .iter()
             .map(|p| {
-                known_phase(p).with_context(|| {
-                    format!("--phases {p}: expected some of {}", KNOWN_PHASES.join(", "))
+                Phase::from_name(p).with_context(|| {
+                    let known: Vec<&str> = Phase::ALL.iter().map(|k| k.name()).collect();
+                    format!("--phases {p}: expected some of {}", known.join(", "))
                 })
             })
             .collect::<anyhow::Result<Vec<_>>>()?;
@@ -210,9 +214,63 @@ impl TryFrom<&BagArgs> for BagConfig {
             },
             command_line: std::env::args().collect::<Vec<_>>().join(" "),
         };
-        config.validate()?;
+        config.validate().map_err(|e| in_cli_terms(e, a))?;
         Ok(config)
     }
+}
+
+/// The flag (with its value where the library's message does not give it) behind a setting
+/// of the bag replay's library errors.
+fn flag_of(setting: &str, a: &BagArgs) -> Option<String> {
+    let list = |v: &[String]| v.join(",");
+    Some(match setting {
+        "controllers" => "--controllers".to_owned(),
+        "bandwidth_mm" => "--bandwidth-mm".to_owned(),
+        "decimation" => "--decimate".to_owned(),
+        "phases" => format!("--phases {}", list(&a.phases)),
+        "stylus.rate_hz" => format!("--rate-hz {}", a.rate_hz?),
+        "stylus.scale_xy" => format!("--scale-xy {}", a.scale_xy?),
+        "stylus.scale_z" => format!("--scale-z {}", a.scale_z?),
+        "q_init" => "--q-init".to_owned(),
+        "out_dir" => format!("--out {}", a.out.display()),
+        "render" => "--render".to_owned(),
+        _ => return None,
+    })
+}
+
+/// What the command line can do about a session the library refused.
+fn hint(remedy: Remedy) -> &'static str {
+    match remedy {
+        Remedy::TipSource => {
+            "choose the topic with --tip-topic, or make the commands from the stylus with \
+             --stylus-topic /phantom/state"
+        }
+        Remedy::Phases => "choose the phases with --phases",
+        Remedy::InitialJoints => {
+            "give the initial joint values with --q-init l1,l2,l3,a1,a2,a3 (mm, rad)"
+        }
+    }
+}
+
+/// A library error in the command line's words: a bad setting with its flag in front, a
+/// refused session with the flag that gets round it after, `--render` in front of a session
+/// with nothing to render.
+fn in_cli_terms(err: ReplayError, a: &BagArgs) -> anyhow::Error {
+    let after = match &err {
+        ReplayError::NoTubeSet { .. } => Some("give one with --tube-set 1|2|FILE"),
+        ReplayError::BadSession {
+            remedy: Some(r), ..
+        } => Some(hint(*r)),
+        _ => None,
+    };
+    if let Some(after) = after {
+        // These variants have no source: the message is all there is.
+        return anyhow!("{err}; {after}");
+    }
+    if matches!(err, ReplayError::NothingToRender { .. }) {
+        return anyhow::Error::new(err).context("--render");
+    }
+    super::in_flags(err, |setting| flag_of(setting, a))
 }
 
 fn fmt_mm(v: f64) -> String {
@@ -226,7 +284,7 @@ fn fmt_mm(v: f64) -> String {
 /// Run `ctr-replay bag`.
 pub fn run(args: &BagArgs) -> anyhow::Result<ExitCode> {
     let config = BagConfig::try_from(args)?;
-    let bar = super::progress_bar(
+    let bar = ctr_cli_support::progress_bar(
         None,
         "replay [{bar:40}] {pos}/{len} steps+frames, {elapsed} elapsed, eta {eta}",
     );
@@ -239,6 +297,7 @@ pub fn run(args: &BagArgs) -> anyhow::Result<ExitCode> {
         }
         ProgressEvent::Advance(n) => bar.inc(n),
     })
+    .map_err(|e| in_cli_terms(e, args))
     .with_context(|| format!("replaying {}", config.input.display()))?;
     bar.finish_and_clear();
     let wall = report.wall.as_secs_f64();
@@ -270,11 +329,11 @@ pub fn run(args: &BagArgs) -> anyhow::Result<ExitCode> {
             s.all.time_per_waypoint_ms.median,
             s.waypoints_per_s,
         );
-        // In session order: the phases of KNOWN_PHASES first, in their order.
+        // In session order (Phase::ALL's), unknown names last.
         let rank = |p: &str| {
-            KNOWN_PHASES
+            Phase::ALL
                 .iter()
-                .position(|k| *k == p)
+                .position(|k| k.name() == p)
                 .unwrap_or(usize::MAX)
         };
         let mut phases: Vec<_> = s.phases.iter().collect();
@@ -301,4 +360,193 @@ pub fn run(args: &BagArgs) -> anyhow::Result<ExitCode> {
         eprintln!("  {:>8}  -> {}", "", out.path.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+    use clap::error::ErrorKind;
+
+    use super::*;
+    use crate::cli::{Cli, Command};
+
+    fn parse(args: &[&str]) -> Result<BagArgs, clap::Error> {
+        let mut all = vec!["ctr-replay", "bag", "in.mcap", "--out", "out"];
+        all.extend_from_slice(args);
+        match Cli::try_parse_from(all)?.command {
+            Command::Bag(a) => Ok(a),
+            other => panic!("not bag: {other:?}"),
+        }
+    }
+
+    fn config(args: &[&str]) -> anyhow::Result<BagConfig> {
+        BagConfig::try_from(&parse(args)?)
+    }
+
+    #[test]
+    fn defaults() {
+        let a = parse(&[]).unwrap();
+        assert_eq!(a.controllers, ["qp-shape", "dls"]);
+        assert_eq!(a.phases, ["navigation", "manipulation"]);
+        assert_eq!(a.desired, DesiredArg::Smoothed);
+        assert_eq!(a.bandwidth_mm, PAPER_BANDWIDTH_MM);
+        assert!(!a.render && !a.decimate);
+        assert_eq!(a.tip_topic, ctr_formats::topics::TIP_COMMAND);
+        assert_eq!(a.joint_topic, ctr_formats::topics::JOINT_COMMAND);
+        assert_eq!(a.event_topic, ctr_formats::topics::SESSION_EVENT);
+        let c = config(&[]).unwrap();
+        assert_eq!(
+            c.controllers,
+            [ControllerKind::QpShape, ControllerKind::Dls]
+        );
+        assert_eq!(c.input_options.phases, Phase::MEASURED);
+        assert_eq!(
+            c.desired,
+            DesiredMode::Smoothed {
+                bandwidth_mm: PAPER_BANDWIDTH_MM
+            }
+        );
+        assert_eq!(c.decimation, None);
+        assert_eq!(c.input_options.stylus, None);
+        assert_eq!(
+            c.input_options,
+            InputOptions {
+                tube_set: None,
+                settings: None,
+                q_init: None,
+                ..InputOptions::default()
+            }
+        );
+        // Controllers in display order, each once; the decimation with its seed.
+        let c = config(&[
+            "--controllers",
+            "dls,qp-tip,dls,qp-shape",
+            "--decimate",
+            "--seed",
+            "4",
+        ])
+        .unwrap();
+        assert_eq!(c.controllers, ControllerKind::ALL);
+        assert_eq!(c.decimation, Some(Decimation::study(4)));
+        let c = config(&["--desired", "raw", "--phases", "session"]).unwrap();
+        assert_eq!(c.desired, DesiredMode::Raw);
+        assert_eq!(c.input_options.phases, [Phase::Session]);
+        let c = config(&[
+            "--stylus-topic",
+            "/phantom/state",
+            "--stylus-origin-mm",
+            "1,-2,3",
+            "--rate-hz",
+            "50",
+        ])
+        .unwrap();
+        let s = c.input_options.stylus.unwrap();
+        assert_eq!(s.topic, "/phantom/state");
+        assert_eq!(s.origin_mm, Some([1.0, -2.0, 3.0]));
+        assert_eq!((s.rate_hz, s.scale_xy, s.home_mm), (Some(50.0), None, None));
+        // Three values after the flag work too.
+        let c = config(&["--stylus-topic", "/s", "--tip-home-mm", "0", "-1", "40"]).unwrap();
+        let s = c.input_options.stylus.unwrap();
+        assert_eq!(s.home_mm, Some([0.0, -1.0, 40.0]));
+    }
+
+    #[test]
+    fn the_stylus_mapping_flags_need_the_stylus_topic() {
+        for args in [
+            &["--scale-xy", "0.5"][..],
+            &["--scale-z", "1"],
+            &["--rate-hz", "100"],
+            &["--stylus-origin-mm", "0,0,0"],
+            &["--tip-home-mm", "0,0,40"],
+        ] {
+            let err = parse(args).unwrap_err();
+            assert_eq!(err.kind(), ErrorKind::MissingRequiredArgument, "{args:?}");
+        }
+    }
+
+    #[test]
+    fn errors() {
+        let clap_kind = |args: &[&str]| parse(args).unwrap_err().kind();
+        let text_of = |args: &[&str]| format!("{:#}", config(args).unwrap_err());
+        assert_eq!(clap_kind(&["--desired", "wavy"]), ErrorKind::InvalidValue);
+        assert_eq!(
+            clap_kind(&["--bandwidth-mm", "wide"]),
+            ErrorKind::ValueValidation
+        );
+        assert!(
+            text_of(&["--stylus-topic", "/s", "--stylus-origin-mm", "1,2"])
+                .contains("--stylus-origin-mm: expected three finite values x,y,z")
+        );
+        assert_eq!(
+            clap_kind(&[
+                "--stylus-topic",
+                "/s",
+                "--stylus-origin-mm",
+                "1",
+                "2",
+                "3",
+                "4"
+            ]),
+            ErrorKind::UnknownArgument
+        );
+        assert!(Cli::try_parse_from(["ctr-replay", "bag", "--out", "o"]).is_err());
+        let text = |args: &[&str]| format!("{:#}", config(args).unwrap_err());
+        assert!(text(&["--controllers", "pid"]).contains("--controllers pid: unknown controller"));
+        let phases = text(&["--phases", "navigation,cruise"]);
+        assert!(
+            phases.contains(
+                "--phases cruise: expected some of background, settle, calibration, homing, \
+                 navigation, manipulation, ended, session"
+            ),
+            "{phases}"
+        );
+        assert_eq!(
+            text(&["--bandwidth-mm", "0"]),
+            "--bandwidth-mm: setting bandwidth_mm: 0: the kernel bandwidth must be positive"
+        );
+        assert!(text(&["--q-init", "1,nan,3,0,0,0"]).contains("--q-init"));
+        assert_eq!(
+            text(&["--stylus-topic", "/s", "--rate-hz", "0"]),
+            "--rate-hz 0: setting stylus.rate_hz: must be positive"
+        );
+        assert!(
+            text(&["--stylus-topic", "/s", "--tip-home-mm", "0,inf,0"])
+                .contains("--tip-home-mm: expected three finite values")
+        );
+    }
+
+    #[test]
+    fn refused_sessions_name_the_flag_that_gets_round_them() {
+        let a = parse(&[]).unwrap();
+        let file = PathBuf::from("s.mcap");
+        let err = in_cli_terms(ReplayError::NoTubeSet { file: file.clone() }, &a);
+        assert_eq!(
+            format!("{err:#}"),
+            "s.mcap: the session has no tube set (no `tube_set` entry in its `session` \
+             metadata); give one with --tube-set 1|2|FILE"
+        );
+        let err = in_cli_terms(
+            ReplayError::BadSession {
+                file: file.clone(),
+                reason: "no tip commands in the phases navigation on /t (found: none)".into(),
+                remedy: Some(Remedy::Phases),
+            },
+            &a,
+        );
+        assert_eq!(
+            format!("{err:#}"),
+            "s.mcap: no tip commands in the phases navigation on /t (found: none); choose the \
+             phases with --phases"
+        );
+        let err = in_cli_terms(ReplayError::NothingToRender { file }, &a);
+        assert!(format!("{err:#}").starts_with("--render: s.mcap: the session has no camera"));
+        let err = in_cli_terms(
+            ReplayError::bad_setting("out_dir", "out/in.dls.mcap would overwrite the input"),
+            &a,
+        );
+        assert_eq!(
+            format!("{err:#}"),
+            "--out out: setting out_dir: out/in.dls.mcap would overwrite the input"
+        );
+    }
 }

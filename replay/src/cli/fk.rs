@@ -75,11 +75,15 @@ pub fn run(args: &FkArgs) -> anyhow::Result<ExitCode> {
         Ok(s) => s,
         // A closed pipe (`| head`) is the reader's choice, not an error.
         Err(ctr_replay::ReplayError::Io { source, .. })
-            if source.kind() == std::io::ErrorKind::BrokenPipe =>
+            if ctr_cli_support::is_broken_pipe(&source) =>
         {
             return Ok(ExitCode::SUCCESS);
         }
-        Err(e) => return Err(e.into()),
+        Err(e) => {
+            return Err(super::in_flags(e, |setting| {
+                (setting == "samples").then(|| format!("--samples {}", args.samples))
+            }));
+        }
     };
     if summary.failed > 0 {
         eprintln!(
@@ -90,4 +94,62 @@ pub fn run(args: &FkArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::from(1));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use super::*;
+    use crate::cli::{Cli, Command};
+
+    fn parse(args: &[&str]) -> Result<FkArgs, clap::Error> {
+        let mut all = vec!["ctr-replay", "fk"];
+        all.extend_from_slice(args);
+        match Cli::try_parse_from(all)?.command {
+            Command::Fk(a) => Ok(a),
+            other => panic!("not fk: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn defaults() {
+        let a = parse(&["--tube-set", "1"]).unwrap();
+        assert_eq!(a.tube_set, "1");
+        assert_eq!(a.joints, None);
+        assert_eq!(a.samples, 21);
+        assert_eq!(a.min_gap_mm, ctr_robot::JointLimits::DEFAULT_MIN_GAP_MM);
+        let a = parse(&["--tube-set", "2", "--joints", "-", "--samples", "5"]).unwrap();
+        assert_eq!(a.joints.as_deref(), Some(std::path::Path::new("-")));
+        assert_eq!(a.samples, 5);
+    }
+
+    #[test]
+    fn errors() {
+        use clap::error::ErrorKind;
+        let kind = |args: &[&str]| parse(args).unwrap_err().kind();
+        assert_eq!(kind(&[]), ErrorKind::MissingRequiredArgument);
+        assert_eq!(
+            kind(&["--tube-set", "1", "--samples", "many"]),
+            ErrorKind::ValueValidation
+        );
+        assert_eq!(
+            kind(&["--tube-set", "1", "--samples", "-3"]),
+            ErrorKind::UnknownArgument
+        );
+        assert_eq!(
+            kind(&["--tube-set", "1", "--rows", "3"]),
+            ErrorKind::UnknownArgument
+        );
+        // Values clap accepts but the configuration refuses.
+        let err = FkConfig::try_from(&parse(&["--tube-set", "1", "--samples", "1"]).unwrap())
+            .unwrap_err();
+        assert!(err.to_string().contains("--samples 1"), "{err}");
+        let err = FkConfig::try_from(&parse(&["--tube-set", "1", "--min-gap-mm", "nan"]).unwrap())
+            .unwrap_err();
+        assert!(err.to_string().contains("--min-gap-mm"), "{err}");
+        let err =
+            FkConfig::try_from(&parse(&["--tube-set", "/no/such/set.toml"]).unwrap()).unwrap_err();
+        assert!(format!("{err:#}").contains("/no/such/set.toml"), "{err:#}");
+    }
 }

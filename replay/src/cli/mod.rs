@@ -1,5 +1,6 @@
 //! Command-line arguments of `ctr-replay` and their translation into the library's checked
-//! configurations.
+//! configurations; the library's errors in the command line's words ([`in_flags`]: the flag of
+//! a bad setting in front).
 
 mod bag;
 mod fk;
@@ -9,6 +10,7 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
+use ctr_replay::ReplayError;
 use ctr_robot::TubeSet;
 
 /// Replay logged CTR sessions through the controllers, and evaluate the robot model.
@@ -43,23 +45,6 @@ enum Command {
     Bag(bag::BagArgs),
 }
 
-/// A progress bar on stderr when it is a terminal (hidden otherwise), drawn with `template`.
-fn progress_bar(len: Option<u64>, template: &str) -> indicatif::ProgressBar {
-    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-    use std::io::IsTerminal;
-    let bar = if std::io::stderr().is_terminal() {
-        ProgressBar::with_draw_target(len, ProgressDrawTarget::stderr())
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template(template)
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
-    bar
-}
-
 /// Run the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
@@ -77,4 +62,54 @@ fn load_tube_set(spec: &str) -> anyhow::Result<TubeSet> {
             ctr_robot::tube_set::BUILTIN_TUBE_SETS.join(", ")
         )
     })
+}
+
+/// `err` with the flag of the setting it is about in front, when `flag_of` knows one (the
+/// library names its settings, the command line its flags).
+fn in_flags(err: ReplayError, flag_of: impl FnOnce(&str) -> Option<String>) -> anyhow::Error {
+    let flag = match &err {
+        ReplayError::BadSetting { setting, .. } => flag_of(setting),
+        _ => None,
+    };
+    match flag {
+        Some(flag) => anyhow::Error::new(err).context(flag),
+        None => err.into(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_subcommand_parses_and_a_missing_one_is_an_error() {
+        for (args, name) in [
+            (&["ctr-replay", "fk", "--tube-set", "1"][..], "fk"),
+            (
+                &["ctr-replay", "paths", "--tube-set", "1", "--out", "o"],
+                "paths",
+            ),
+            (&["ctr-replay", "bag", "in.mcap", "--out", "o"], "bag"),
+        ] {
+            let cli = Cli::try_parse_from(args).unwrap();
+            let parsed = match cli.command {
+                Command::Fk(_) => "fk",
+                Command::Paths(_) => "paths",
+                Command::Bag(_) => "bag",
+            };
+            assert_eq!(parsed, name);
+        }
+        assert!(Cli::try_parse_from(["ctr-replay"]).is_err());
+        assert!(Cli::try_parse_from(["ctr-replay", "replay"]).is_err());
+    }
+
+    #[test]
+    fn a_bad_setting_gets_its_flag() {
+        let err = in_flags(ReplayError::bad_setting("threads", "too many"), |s| {
+            (s == "threads").then(|| "--threads 9".to_owned())
+        });
+        assert_eq!(format!("{err:#}"), "--threads 9: setting threads: too many");
+        let err = in_flags(ReplayError::bad_setting("other", "no"), |_| None);
+        assert_eq!(format!("{err:#}"), "setting other: no");
+    }
 }

@@ -152,7 +152,12 @@ impl TryFrom<&PathsArgs> for StudyConfig {
             samples: args.workspace_samples,
             ..WorkspaceSettings::default()
         };
-        workspace.validate().context("--workspace-samples")?;
+        workspace.validate().map_err(|e| {
+            super::in_flags(e, |s| {
+                (s == "workspace.samples")
+                    .then(|| format!("--workspace-samples {}", args.workspace_samples))
+            })
+        })?;
         Ok(StudyConfig {
             tube_set,
             tube_set_label: args.tube_set.clone(),
@@ -172,10 +177,24 @@ impl TryFrom<&PathsArgs> for StudyConfig {
     }
 }
 
+/// The flag (with its value) behind a setting of the study's library errors.
+fn flag_of(setting: &str, args: &PathsArgs) -> Option<String> {
+    match setting {
+        "count" => Some(format!("--count {}", args.count)),
+        "threads" => Some(format!(
+            "--threads {}",
+            args.threads
+                .map_or_else(|| "default".into(), |t| t.to_string())
+        )),
+        "workspace.samples" => Some(format!("--workspace-samples {}", args.workspace_samples)),
+        _ => None,
+    }
+}
+
 /// Run `ctr-replay paths`.
 pub fn run(args: &PathsArgs) -> anyhow::Result<ExitCode> {
     let config = StudyConfig::try_from(args)?;
-    let bar = super::progress_bar(
+    let bar = ctr_cli_support::progress_bar(
         Some(u64::from(config.count)),
         "{prefix} [{bar:40}] {pos}/{len} paths, {elapsed} elapsed, eta {eta}",
     );
@@ -183,6 +202,7 @@ pub fn run(args: &PathsArgs) -> anyhow::Result<ExitCode> {
     let command_line = std::env::args().collect::<Vec<_>>().join(" ");
     let started = std::time::Instant::now();
     let (_, summaries) = run_and_write(&config, &args.out, &command_line, &|| bar.inc(1))
+        .map_err(|e| super::in_flags(e, |setting| flag_of(setting, args)))
         .with_context(|| format!("study of tube set {}", args.tube_set))?;
     bar.finish_and_clear();
     eprintln!(
@@ -206,4 +226,96 @@ pub fn run(args: &PathsArgs) -> anyhow::Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use super::*;
+    use crate::cli::{Cli, Command};
+
+    fn parse(args: &[&str]) -> Result<PathsArgs, clap::Error> {
+        let mut all = vec!["ctr-replay", "paths", "--tube-set", "1", "--out", "o"];
+        all.extend_from_slice(args);
+        match Cli::try_parse_from(all)?.command {
+            Command::Paths(a) => Ok(a),
+            other => panic!("not paths: {other:?}"),
+        }
+    }
+
+    fn config(args: &[&str]) -> anyhow::Result<StudyConfig> {
+        StudyConfig::try_from(&parse(args)?)
+    }
+
+    #[test]
+    fn defaults() {
+        let a = parse(&[]).unwrap();
+        assert_eq!(a.count, 100);
+        assert_eq!(a.seed, 1);
+        assert_eq!(a.controllers, ["dls", "qp-tip", "qp-shape"]);
+        assert_eq!(a.m, "3");
+        assert!(!a.m_sweep && !a.no_cache);
+        assert_eq!(a.trace_path, 0);
+        assert_eq!(a.workspace_samples, WorkspaceSettings::default().samples);
+        let c = config(&["--no-cache"]).unwrap();
+        // The study runs DLS first, then QP tip, then QP shape, whatever the order given.
+        let keys: Vec<&str> = c.variants.iter().map(|v| v.key.as_str()).collect();
+        assert_eq!(keys, ["dls", "qp-tip", "qp-shape"]);
+        let c = config(&["--controllers", "qp-shape,dls,qp-shape", "--no-cache"]).unwrap();
+        let keys: Vec<&str> = c.variants.iter().map(|v| v.key.as_str()).collect();
+        assert_eq!(keys, ["dls", "qp-shape"]);
+        assert_eq!(c.cache_dir, None);
+        let c = config(&["--m-sweep", "--no-cache"]).unwrap();
+        let keys: Vec<&str> = c.variants.iter().map(|v| v.key.as_str()).collect();
+        assert_eq!(
+            keys,
+            [
+                "dls",
+                "qp-shape-m3",
+                "qp-shape-m6",
+                "qp-shape-m9",
+                "qp-shape-m12",
+                "qp-shape-m15",
+                "qp-shape-mM"
+            ]
+        );
+    }
+
+    #[test]
+    fn conflicts() {
+        let err = parse(&["--cache-dir", "c", "--no-cache"]).unwrap_err();
+        assert_eq!(err.kind(), clap::error::ErrorKind::ArgumentConflict);
+        let c = config(&["--cache-dir", "c"]).unwrap();
+        assert_eq!(c.cache_dir.as_deref(), Some(std::path::Path::new("c")));
+    }
+
+    #[test]
+    fn errors() {
+        let clap_kind = |args: &[&str]| parse(args).unwrap_err().kind();
+        assert_eq!(
+            clap_kind(&["--count", "-1"]),
+            clap::error::ErrorKind::UnknownArgument
+        );
+        assert_eq!(
+            clap_kind(&["--seed", "x"]),
+            clap::error::ErrorKind::ValueValidation
+        );
+        let text = |args: &[&str]| format!("{:#}", config(args).unwrap_err());
+        assert!(
+            text(&["--controllers", "pid"]).contains("--controllers pid: unknown controller `pid`"),
+            "{}",
+            text(&["--controllers", "pid"])
+        );
+        assert!(text(&["--count", "0"]).contains("--count must be at least 1"));
+        assert!(text(&["--threads", "0"]).contains("--threads must be at least 1"));
+        assert!(text(&["--m", "x"]).contains("--m x: expected a number or M"));
+        assert!(text(&["--m", "4"]).contains("multiple of the 3 tubes"));
+        assert!(text(&["--count", "2", "--trace-path", "2"]).contains("--trace-path 2"));
+        assert!(
+            text(&["--workspace-samples", "5"]).contains("--workspace-samples 5"),
+            "{}",
+            text(&["--workspace-samples", "5"])
+        );
+    }
 }

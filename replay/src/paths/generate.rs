@@ -73,30 +73,31 @@ impl PathSettings {
     ///
     /// [`ReplayError::BadSetting`] naming the first bad field.
     pub fn validate(&self) -> Result<()> {
-        let bad = |m: String| Err(ReplayError::BadSetting(format!("path settings: {m}")));
+        let bad =
+            |field: &str, m: String| Err(ReplayError::bad_setting(format!("paths.{field}"), m));
         if self.path_points < 2 {
-            return bad(format!(
-                "path_points = {} must be at least 2",
-                self.path_points
-            ));
+            return bad(
+                "path_points",
+                format!("{} must be at least 2", self.path_points),
+            );
         }
         if !(self.mu > 0.0 && self.mu <= 1.0) {
-            return bad(format!("mu = {} must be in (0, 1]", self.mu));
+            return bad("mu", format!("{} must be in (0, 1]", self.mu));
         }
-        if !self.rho.is_finite() || !self.rho_last.is_finite() {
-            return bad(format!(
-                "rho = {} and rho_last = {} must be finite",
-                self.rho, self.rho_last
-            ));
+        if !self.rho.is_finite() {
+            return bad("rho", format!("{} must be finite", self.rho));
+        }
+        if !self.rho_last.is_finite() {
+            return bad("rho_last", format!("{} must be finite", self.rho_last));
         }
         if let Some(m) = spacing_range_error(self.spacing_min_mm, self.spacing_max_mm) {
-            return bad(m);
+            return bad("spacing_min_mm", m);
         }
         if self.max_attempts == 0 {
-            return bad("max_attempts must be at least 1".into());
+            return bad("max_attempts", "must be at least 1".into());
         }
         if self.q_init.is_empty() || self.q_init.iter().any(|x| !x.is_finite()) {
-            return bad(format!("q_init {:?} must be finite values", self.q_init));
+            return bad("q_init", format!("{:?} must be finite values", self.q_init));
         }
         Ok(())
     }
@@ -139,15 +140,18 @@ struct Rejections {
 pub fn start_tip_mm(model: &Model, settings: &PathSettings) -> Result<[f64; 3]> {
     let q = &settings.q_init;
     if q.len() != 2 * model.n_tubes() {
-        return Err(ReplayError::BadSetting(format!(
-            "path settings: q_init has {} values, the tube set needs {}",
-            q.len(),
-            2 * model.n_tubes()
-        )));
+        return Err(ReplayError::bad_setting(
+            "paths.q_init",
+            format!(
+                "{} values, the tube set needs {}",
+                q.len(),
+                2 * model.n_tubes()
+            ),
+        ));
     }
     JointLimits::new(model.tube_set())
         .check(q)
-        .map_err(|e| ReplayError::BadSetting(format!("path settings: q_init {q:?}: {e}")))?;
+        .map_err(|e| ReplayError::bad_setting("paths.q_init", format!("{q:?}: {e}")))?;
     let shape = model.shape(q, None, &[])?;
     if !shape.converged() {
         return Err(ReplayError::Paths(format!(
@@ -414,7 +418,7 @@ mod tests {
         };
         assert!(matches!(
             generate_path(&f.model, &f.workspace, &short, 1, 0),
-            Err(ReplayError::BadSetting(_))
+            Err(ReplayError::BadSetting { .. })
         ));
         let outside = PathSettings {
             q_init: vec![15.0, 14.5, 5.0, 0.0, 0.0, 0.0],
@@ -422,7 +426,7 @@ mod tests {
         };
         assert!(matches!(
             generate_path(&f.model, &f.workspace, &outside, 1, 0),
-            Err(ReplayError::BadSetting(_))
+            Err(ReplayError::BadSetting { .. })
         ));
     }
 

@@ -72,17 +72,16 @@ impl WorkspaceSettings {
     /// [`ReplayError::BadSetting`] if `samples < 100` or `bin_mm` is not positive and finite.
     pub fn validate(&self) -> Result<()> {
         if self.samples < Self::MIN_SAMPLES {
-            return Err(ReplayError::BadSetting(format!(
-                "workspace samples = {} must be at least {}",
-                self.samples,
-                Self::MIN_SAMPLES
-            )));
+            return Err(ReplayError::bad_setting(
+                "workspace.samples",
+                format!("{} must be at least {}", self.samples, Self::MIN_SAMPLES),
+            ));
         }
         if !(self.bin_mm.is_finite() && self.bin_mm > 0.0) {
-            return Err(ReplayError::BadSetting(format!(
-                "workspace bin_mm = {} must be positive",
-                self.bin_mm
-            )));
+            return Err(ReplayError::bad_setting(
+                "workspace.bin_mm",
+                format!("{} must be positive", self.bin_mm),
+            ));
         }
         Ok(())
     }
@@ -309,25 +308,33 @@ pub fn default_cache_dir() -> Option<PathBuf> {
 fn check_limits(tube_set: &TubeSet, limits: &JointLimits) -> Result<()> {
     let n = tube_set.len();
     if limits.tube_lengths_mm.len() != n {
-        return Err(ReplayError::BadSetting(format!(
-            "joint limits for {} tubes, but the tube set has {n}",
-            limits.tube_lengths_mm.len()
-        )));
+        return Err(ReplayError::bad_setting(
+            "limits",
+            format!(
+                "joint limits for {} tubes, but the tube set has {n}",
+                limits.tube_lengths_mm.len()
+            ),
+        ));
     }
     let eps = limits.min_gap_mm;
     if !(eps.is_finite() && eps >= 0.0) {
-        return Err(ReplayError::BadSetting(format!(
-            "min_gap_mm = {eps} must be non-negative"
-        )));
+        return Err(ReplayError::bad_setting(
+            "limits.min_gap_mm",
+            format!("{eps} must be non-negative"),
+        ));
     }
     for (i, &len) in limits.tube_lengths_mm.iter().enumerate() {
         let least = (n - 1 - i) as f64 * eps;
         if !(len.is_finite() && len >= least) {
-            return Err(ReplayError::BadSetting(format!(
-                "tube {} of length {len} mm cannot keep {eps} mm gaps to the {} tubes outside it",
-                i + 1,
-                n - 1 - i
-            )));
+            return Err(ReplayError::bad_setting(
+                "limits",
+                format!(
+                    "tube {} of length {len} mm cannot keep {eps} mm gaps to the {} tubes \
+                     outside it",
+                    i + 1,
+                    n - 1 - i
+                ),
+            ));
         }
     }
     Ok(())
@@ -640,7 +647,7 @@ mod tests {
         };
         assert!(matches!(
             Workspace::compute(&tube_set, &wrong, &small()),
-            Err(ReplayError::BadSetting(_))
+            Err(ReplayError::BadSetting { .. })
         ));
         let gap = JointLimits {
             min_gap_mm: 100.0,
@@ -648,7 +655,7 @@ mod tests {
         };
         assert!(matches!(
             Workspace::compute(&tube_set, &gap, &small()),
-            Err(ReplayError::BadSetting(_))
+            Err(ReplayError::BadSetting { .. })
         ));
     }
 

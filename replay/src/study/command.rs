@@ -11,6 +11,7 @@ use super::plots::{plot_backbone_evolution, plot_error_distributions, plot_max_e
 use super::records::ControllerSummary;
 use super::run::{StudyConfig, StudyResult, run_study};
 use crate::error::{ReplayError, Result};
+use crate::files::{output_error, write_text};
 
 /// Paths shown per panel of Fig. 4 (the paper shows 20).
 pub const FIG4_PATHS: usize = 20;
@@ -47,11 +48,10 @@ pub fn run_and_write(
     write_summary_json(&out_dir.join("summary.json"), &summaries, &meta)?;
     let label = tube_set_label(config);
     write_summary_md(&out_dir.join("summary.md"), &label, &summaries)?;
-    let tip_paths = serde_json::to_string(&result.tip_paths).map_err(|e| ReplayError::Output {
-        path: out_dir.join("tip_paths.json"),
-        reason: e.to_string(),
-    })?;
-    write_file(&out_dir.join("tip_paths.json"), &tip_paths)?;
+    let tip_paths_file = out_dir.join("tip_paths.json");
+    let tip_paths =
+        serde_json::to_string(&result.tip_paths).map_err(|e| output_error(&tip_paths_file, e))?;
+    write_text(&tip_paths_file, &tip_paths)?;
     plot_max_errors_per_path(
         out_dir,
         "fig4_max_errors",
@@ -68,7 +68,7 @@ pub fn run_and_write(
         .iter()
         .any(|v| v.key.starts_with("qp-shape-m"))
     {
-        write_file(
+        write_text(
             &out_dir.join("m_sweep.md"),
             &m_sweep_table(&label, config, &summaries),
         )?;
@@ -76,18 +76,15 @@ pub fn run_and_write(
     Ok((result, summaries))
 }
 
+/// The tube set as the titles name it: the built-in name (`1`, `2`) it was given by, else
+/// its own name.
 fn tube_set_label(config: &StudyConfig) -> String {
-    match config.tube_set_label.as_str() {
-        "1" | "2" => config.tube_set_label.clone(),
-        _ => config.tube_set.name.clone(),
+    let label = config.tube_set_label.as_str();
+    if ctr_robot::tube_set::BUILTIN_TUBE_SETS.contains(&label) {
+        label.to_owned()
+    } else {
+        config.tube_set.name.clone()
     }
-}
-
-fn write_file(path: &Path, text: &str) -> Result<()> {
-    std::fs::write(path, text).map_err(|e| ReplayError::Output {
-        path: path.to_path_buf(),
-        reason: e.to_string(),
-    })
 }
 
 /// The Section IV-D table: per m, the QP shape controller's max tip and shape errors.

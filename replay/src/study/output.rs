@@ -1,62 +1,19 @@
 //! The study's written results: the per-controller summary behind Table II ([`summarize`]),
-//! the waypoint and path tables as Parquet and CSV ([`write_tables`]), the summary as JSON
-//! ([`write_summary_json`]) and as a Markdown table in Table II's layout
-//! ([`write_summary_md`]).
+//! the waypoint and path tables as Parquet and CSV ([`write_tables`], through
+//! `ctr_tables::Table`), the summary as JSON ([`write_summary_json`]) and as a Markdown table
+//! in Table II's layout ([`write_summary_md`]). Controllers are shown by
+//! [`ControllerKind::display_name_of`] and in [`ControllerKind::ALL`]'s order.
 
 use std::collections::BTreeMap;
-use std::fs::File;
 use std::path::Path;
 
-use polars::prelude::{Column, CsvWriter, DataFrame, ParquetWriter, SerWriter};
+use ctr_robot::ControllerKind;
+use ctr_tables::Table;
 
 use super::records::{ControllerSummary, Mean, MeanMedian, MeanStd, PathRecord, WaypointRecord};
-use crate::error::{ReplayError, Result};
-
-/// The controller keys of Table II in its row order, with their display names.
-pub const TABLE_ROWS: [(&str, &str); 3] = [
-    ("qp-shape", "QP Shape"),
-    ("qp-tip", "QP Tip"),
-    ("dls", "DLS Tip"),
-];
-
-/// The display name of a controller key (`qp-shape` → `QP Shape`); unknown keys as given.
-pub fn display_name(controller: &str) -> &str {
-    TABLE_ROWS
-        .iter()
-        .find(|(key, _)| *key == controller)
-        .map_or(controller, |(_, name)| name)
-}
-
-/// Arithmetic mean; NaN for no values.
-pub(crate) fn mean(values: &[f64]) -> f64 {
-    if values.is_empty() {
-        f64::NAN
-    } else {
-        values.iter().sum::<f64>() / values.len() as f64
-    }
-}
-
-/// Mean and population standard deviation; NaN for no values.
-fn mean_std(values: &[f64]) -> MeanStd {
-    let m = mean(values);
-    let variance = mean(&values.iter().map(|v| (v - m).powi(2)).collect::<Vec<_>>());
-    MeanStd {
-        mean: m,
-        std: variance.sqrt(),
-    }
-}
-
-/// Median (mean of the middle two for an even count); NaN for no values.
-pub(crate) fn median(values: &[f64]) -> f64 {
-    let mut sorted = values.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let n = sorted.len();
-    match n {
-        0 => f64::NAN,
-        _ if n % 2 == 1 => sorted[n / 2],
-        _ => 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]),
-    }
-}
+use crate::error::Result;
+use crate::files::{output_error, write_table, write_text};
+use crate::steps::{StepRecord, joint_columns, metric_columns, xyz_columns};
 
 /// Table II per controller key: one [`ControllerSummary`] for every controller that has path
 /// records.
@@ -94,19 +51,14 @@ pub fn summarize(
             let times: Vec<f64> = steps
                 .iter()
                 .filter(|s| s.controller == controller)
-                .map(|s| s.solve_time_ms)
+                .map(|s| s.step.solve_time_ms)
                 .collect();
             let summary = ControllerSummary {
-                max_tip_error_mm: mean_std(&tip),
-                max_shape_error_mm: mean_std(&shape),
-                shape_reduction_pct: Mean {
-                    mean: (!reductions.is_empty()).then(|| mean(&reductions)),
-                },
-                fallback_pct: mean(&fallbacks),
-                time_per_waypoint_ms: MeanMedian {
-                    mean: mean(&times),
-                    median: median(&times),
-                },
+                max_tip_error_mm: MeanStd::of(&tip),
+                max_shape_error_mm: MeanStd::of(&shape),
+                shape_reduction_pct: Mean::of(&reductions),
+                fallback_pct: ctr_tables::stats::mean(&fallbacks),
+                time_per_waypoint_ms: MeanMedian::of(&times),
                 waypoints: times.len() as u64,
             };
             (controller.to_owned(), summary)
@@ -114,127 +66,46 @@ pub fn summarize(
         .collect()
 }
 
-/// The number of tubes `n` behind joint vectors of `2n` entries (the longest one decides).
-fn tube_count(steps: &[WaypointRecord]) -> usize {
-    steps
-        .iter()
-        .map(|s| s.q.len().div_ceil(2))
-        .max()
-        .unwrap_or(0)
+/// The waypoint table: one row per [`WaypointRecord`], vectors split into scalar columns (see
+/// [`write_tables`]).
+pub fn waypoints_table(records: &[WaypointRecord]) -> Table {
+    let steps: Vec<&StepRecord> = records.iter().map(|r| &r.step).collect();
+    let table = Table::new()
+        .u32("path", records.iter().map(|r| r.path))
+        .u32("waypoint", steps.iter().map(|s| s.waypoint))
+        .str("controller", records.iter().map(|r| r.controller.clone()))
+        .str("used", steps.iter().map(|s| s.used_key().to_owned()))
+        .bool("fallback", steps.iter().map(|s| s.fallback))
+        .str(
+            "qp_status",
+            steps.iter().map(|s| s.qp_status_name().to_owned()),
+        );
+    let table = metric_columns(table, &steps);
+    let targets: Vec<[f64; 3]> = records.iter().map(|r| r.target_mm).collect();
+    let table = xyz_columns(table, "target", &targets);
+    let tips: Vec<[f64; 3]> = steps.iter().map(|s| s.tip_mm).collect();
+    let table = xyz_columns(table, "tip", &tips);
+    joint_columns(table, &steps)
 }
 
-/// The waypoint table: one row per [`WaypointRecord`], vectors split into scalar columns.
-fn waypoints_frame(steps: &[WaypointRecord]) -> polars::prelude::PolarsResult<DataFrame> {
-    let n = tube_count(steps);
-    let u32s = |name: &str, f: &dyn Fn(&WaypointRecord) -> u32| {
-        Column::new(name.into(), steps.iter().map(f).collect::<Vec<u32>>())
-    };
-    let f64s = |name: &str, f: &dyn Fn(&WaypointRecord) -> f64| {
-        Column::new(name.into(), steps.iter().map(f).collect::<Vec<f64>>())
-    };
-    let strs = |name: &str, f: &dyn Fn(&WaypointRecord) -> &str| {
-        Column::new(name.into(), steps.iter().map(f).collect::<Vec<&str>>())
-    };
-    let mut columns = vec![
-        u32s("path", &|s| s.path),
-        u32s("waypoint", &|s| s.waypoint),
-        strs("controller", &|s| &s.controller),
-        strs("used", &|s| &s.used),
-        Column::new(
-            "fallback".into(),
-            steps.iter().map(|s| s.fallback).collect::<Vec<bool>>(),
-        ),
-        strs("qp_status", &|s| &s.qp_status),
-        u32s("dls_iterations", &|s| s.dls_iterations),
-        f64s("tip_error_mm", &|s| s.tip_error_mm),
-        f64s("shape_error_points_mm", &|s| s.shape_error_points_mm),
-        f64s("shape_error_mm", &|s| s.shape_error_mm),
-        f64s("solve_time_ms", &|s| s.solve_time_ms),
-    ];
-    for (prefix, field) in [("target", 0), ("tip", 1)] {
-        for (axis, name) in ["x", "y", "z"].iter().enumerate() {
-            let values: Vec<f64> = steps
-                .iter()
-                .map(|s| if field == 0 { s.target_mm } else { s.tip_mm }[axis])
-                .collect();
-            columns.push(Column::new(
-                format!("{prefix}_{name}_mm").as_str().into(),
-                values,
-            ));
-        }
-    }
-    // q = [l1 .. ln, a1 .. an]; a shorter q leaves nulls.
-    for (offset, unit) in [(0, "mm"), (n, "rad")] {
-        let letter = if offset == 0 { "l" } else { "a" };
-        for i in 0..n {
-            let values: Vec<Option<f64>> =
-                steps.iter().map(|s| s.q.get(offset + i).copied()).collect();
-            columns.push(Column::new(
-                format!("{letter}{}_{unit}", i + 1).as_str().into(),
-                values,
-            ));
-        }
-    }
-    DataFrame::new(steps.len(), columns)
-}
-
-/// The path table: one row per [`PathRecord`]; `shape_reduction_pct` null where `None`.
-fn paths_frame(paths: &[PathRecord]) -> polars::prelude::PolarsResult<DataFrame> {
-    let u32s = |name: &str, f: &dyn Fn(&PathRecord) -> u32| {
-        Column::new(name.into(), paths.iter().map(f).collect::<Vec<u32>>())
-    };
-    let f64s = |name: &str, f: &dyn Fn(&PathRecord) -> f64| {
-        Column::new(name.into(), paths.iter().map(f).collect::<Vec<f64>>())
-    };
-    let columns = vec![
-        u32s("path", &|p| p.path),
-        Column::new(
-            "controller".into(),
-            paths
-                .iter()
-                .map(|p| p.controller.as_str())
-                .collect::<Vec<&str>>(),
-        ),
-        u32s("waypoints", &|p| p.waypoints),
-        f64s("max_tip_error_mm", &|p| p.max_tip_error_mm),
-        f64s("max_shape_error_mm", &|p| p.max_shape_error_mm),
-        u32s("fallbacks", &|p| p.fallbacks),
-        f64s("fallback_pct", &|p| p.fallback_pct),
-        f64s("mean_time_ms", &|p| p.mean_time_ms),
-        f64s("median_time_ms", &|p| p.median_time_ms),
-        Column::new(
-            "shape_reduction_pct".into(),
-            paths
-                .iter()
-                .map(|p| p.shape_reduction_pct)
-                .collect::<Vec<Option<f64>>>(),
-        ),
-    ];
-    DataFrame::new(paths.len(), columns)
-}
-
-/// An [`ReplayError::Output`] naming `path`.
-pub(crate) fn output_error(path: &Path, reason: impl std::fmt::Display) -> ReplayError {
-    ReplayError::Output {
-        path: path.to_path_buf(),
-        reason: reason.to_string(),
-    }
-}
-
-/// Writes `frame` as `<dir>/<stem>.parquet` and `<dir>/<stem>.csv`.
-pub(crate) fn write_frame(dir: &Path, stem: &str, frame: &mut DataFrame) -> Result<()> {
-    let parquet = dir.join(format!("{stem}.parquet"));
-    let file = File::create(&parquet).map_err(|e| output_error(&parquet, e))?;
-    ParquetWriter::new(file)
-        .finish(frame)
-        .map_err(|e| output_error(&parquet, e))?;
-    let csv = dir.join(format!("{stem}.csv"));
-    let file = File::create(&csv).map_err(|e| output_error(&csv, e))?;
-    CsvWriter::new(file)
-        .include_header(true)
-        .finish(frame)
-        .map_err(|e| output_error(&csv, e))?;
-    Ok(())
+/// The path table: one row per [`PathRecord`], its fields in order; `shape_reduction_pct`
+/// empty where `None`.
+pub fn paths_table(paths: &[PathRecord]) -> Table {
+    let exact = |f: fn(&PathRecord) -> f64| paths.iter().map(move |p| Some(f(p)));
+    Table::new()
+        .u32("path", paths.iter().map(|p| p.path))
+        .str("controller", paths.iter().map(|p| p.controller.clone()))
+        .u32("waypoints", paths.iter().map(|p| p.waypoints))
+        .f64_exact("max_tip_error_mm", exact(|p| p.max_tip_error_mm))
+        .f64_exact("max_shape_error_mm", exact(|p| p.max_shape_error_mm))
+        .u32("fallbacks", paths.iter().map(|p| p.fallbacks))
+        .f64_exact("fallback_pct", exact(|p| p.fallback_pct))
+        .f64_exact("mean_time_ms", exact(|p| p.mean_time_ms))
+        .f64_exact("median_time_ms", exact(|p| p.median_time_ms))
+        .f64(
+            "shape_reduction_pct",
+            paths.iter().map(|p| p.shape_reduction_pct),
+        )
 }
 
 /// Writes `waypoints.parquet`, `waypoints.csv`, `paths.parquet` and `paths.csv` into `dir`
@@ -243,21 +114,17 @@ pub(crate) fn write_frame(dir: &Path, stem: &str, frame: &mut DataFrame) -> Resu
 /// Waypoint columns: `path waypoint controller used fallback qp_status dls_iterations
 /// tip_error_mm shape_error_points_mm shape_error_mm solve_time_ms target_x_mm target_y_mm
 /// target_z_mm tip_x_mm tip_y_mm tip_z_mm`, then `l1_mm .. ln_mm a1_rad .. an_rad` for joint
-/// vectors of `2n` entries (null where a record's `q` is shorter). Path columns: the fields of
-/// [`PathRecord`] in order, `shape_reduction_pct` null where `None`.
+/// vectors of `2n` entries (empty where a record's `q` is shorter); `qp_status` is `-` for
+/// DLS. Path columns: the fields of [`PathRecord`] in order, `shape_reduction_pct` empty
+/// where `None`.
+///
+/// # Errors
+///
+/// [`crate::ReplayError::Output`] naming the folder or file that could not be written.
 pub fn write_tables(dir: &Path, steps: &[WaypointRecord], paths: &[PathRecord]) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| output_error(dir, e))?;
-    let mut waypoints =
-        waypoints_frame(steps).map_err(|e| output_error(&dir.join("waypoints.parquet"), e))?;
-    write_frame(dir, "waypoints", &mut waypoints)?;
-    let mut path_table =
-        paths_frame(paths).map_err(|e| output_error(&dir.join("paths.parquet"), e))?;
-    write_frame(dir, "paths", &mut path_table)
-}
-
-/// Writes a text file, naming it in the error.
-pub(crate) fn write_text(path: &Path, text: &str) -> Result<()> {
-    std::fs::write(path, text).map_err(|e| output_error(path, e))
+    write_table(dir, "waypoints", &waypoints_table(steps))?;
+    write_table(dir, "paths", &paths_table(paths))
 }
 
 /// Writes the summaries as one pretty-printed JSON object: each controller key maps to the
@@ -265,21 +132,16 @@ pub(crate) fn write_text(path: &Path, text: &str) -> Result<()> {
 /// `max_shape_error_mm: {mean, std}`, `shape_reduction_pct: {mean}`, `fallback_pct`,
 /// `time_per_waypoint_ms: {mean, median}`, `waypoints`), and `"meta"` maps to `meta` (tube
 /// set, path count, seed, m, command line, ...). Non-finite numbers are written as `null`.
+///
+/// # Errors
+///
+/// [`crate::ReplayError::Output`] naming the file.
 pub fn write_summary_json(
     path: &Path,
     summaries: &BTreeMap<String, ControllerSummary>,
     meta: &serde_json::Value,
 ) -> Result<()> {
-    let mut object = serde_json::Map::new();
-    for (controller, summary) in summaries {
-        let value = serde_json::to_value(summary).map_err(|e| output_error(path, e))?;
-        object.insert(controller.clone(), value);
-    }
-    object.insert("meta".to_owned(), meta.clone());
-    let mut text = serde_json::to_string_pretty(&serde_json::Value::Object(object))
-        .map_err(|e| output_error(path, e))?;
-    text.push('\n');
-    write_text(path, &text)
+    crate::files::write_summary_json(path, summaries, meta)
 }
 
 /// `value` with `decimals` decimals, `–` when not finite.
@@ -296,17 +158,12 @@ pub fn summary_markdown(
     tube_set_label: &str,
     summaries: &BTreeMap<String, ControllerSummary>,
 ) -> String {
-    let mut rows: Vec<(&str, &ControllerSummary)> = TABLE_ROWS
+    // Table II's rows (QP shape, QP tip, DLS), then other keys in key order.
+    let mut rows: Vec<(&str, &ControllerSummary)> = summaries
         .iter()
-        .filter_map(|(key, _)| summaries.get_key_value(*key))
         .map(|(key, summary)| (key.as_str(), summary))
         .collect();
-    rows.extend(
-        summaries
-            .iter()
-            .filter(|(key, _)| TABLE_ROWS.iter().all(|(known, _)| known != key))
-            .map(|(key, summary)| (key.as_str(), summary)),
-    );
+    rows.sort_by_key(|(key, _)| (ControllerKind::order_of(key), *key));
     let mut md = String::new();
     md.push_str(&format!(
         "## Maximum tip and shape errors, tube set {tube_set_label}\n\n"
@@ -323,7 +180,7 @@ pub fn summary_markdown(
             .map_or_else(|| "–".to_owned(), |r| fixed(r, 2));
         md.push_str(&format!(
             "| {} | {} | {} ± {} | {} ± {} | {} | {} | {} / {} |\n",
-            display_name(key),
+            ControllerKind::display_name_of(key),
             tube_set_label,
             fixed(s.max_tip_error_mm.mean, 2),
             fixed(s.max_tip_error_mm.std, 2),
@@ -346,7 +203,7 @@ pub fn summary_markdown(
     );
     let counts: Vec<String> = rows
         .iter()
-        .map(|(key, s)| format!("{} {}", display_name(key), s.waypoints))
+        .map(|(key, s)| format!("{} {}", ControllerKind::display_name_of(key), s.waypoints))
         .collect();
     if !counts.is_empty() {
         md.push_str(&format!("\nWaypoints: {}.\n", counts.join(", ")));
@@ -369,7 +226,7 @@ pub fn write_summary_md(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use polars::prelude::{CsvReadOptions, ParquetReader, SerReader};
+    use crate::error::ReplayError;
 
     fn path_record(path: u32, controller: &str, tip: f64, shape: f64) -> PathRecord {
         PathRecord {
@@ -389,19 +246,22 @@ mod tests {
     fn step(path: u32, waypoint: u32, controller: &str, time_ms: f64) -> WaypointRecord {
         WaypointRecord {
             path,
-            waypoint,
             controller: controller.to_owned(),
-            used: controller.to_owned(),
-            fallback: false,
-            qp_status: "solved".to_owned(),
-            dls_iterations: 0,
-            tip_error_mm: 0.5,
-            shape_error_points_mm: 0.25,
-            shape_error_mm: 0.75,
-            solve_time_ms: time_ms,
             target_mm: [1.0, 2.0, 3.0],
-            tip_mm: [1.5, 2.5, 3.5],
-            q: vec![45.0, 35.0, 25.0, 0.1, 0.2, 0.3],
+            step: StepRecord {
+                waypoint,
+                used: ControllerKind::from_key(controller),
+                fallback: false,
+                qp_status: Some(ctr_robot::control::QpStatus::Solved),
+                dls_iterations: 0,
+                tip_error_mm: 0.5,
+                shape_error_points_mm: 0.25,
+                shape_error_mm: 0.75,
+                solve_time_ms: time_ms,
+                tip_mm: [1.5, 2.5, 3.5],
+                q: vec![45.0, 35.0, 25.0, 0.1, 0.2, 0.3],
+                error: None,
+            },
         }
     }
 
@@ -474,24 +334,17 @@ mod tests {
     }
 
     #[test]
-    fn tables_round_trip_through_parquet_and_csv() {
+    fn tables_have_the_columns_and_values() {
         let (mut paths, mut steps) = synthetic();
-        steps[1].fallback = true;
-        steps[1].used = "dls".to_owned();
-        steps[2].q = vec![40.0, 30.0, 20.0, 1.0, 2.0]; // short: a3 null
+        steps[1].step.fallback = true;
+        steps[1].step.used = Some(ControllerKind::Dls);
+        steps[2].step.q = vec![40.0, 30.0, 20.0, 1.0, 2.0]; // short: a3 empty
+        steps[4].step.qp_status = None; // DLS
         paths[0].fallbacks = 1;
-        let dir = tempfile::tempdir().unwrap();
-        write_tables(dir.path(), &steps, &paths).unwrap();
 
-        let file = File::open(dir.path().join("waypoints.parquet")).unwrap();
-        let wp = ParquetReader::new(file).finish().unwrap();
-        let names: Vec<String> = wp
-            .get_column_names()
-            .iter()
-            .map(|n| n.to_string())
-            .collect();
+        let wp = waypoints_table(&steps);
         assert_eq!(
-            names,
+            wp.names(),
             [
                 "path",
                 "waypoint",
@@ -518,50 +371,27 @@ mod tests {
                 "a3_rad",
             ]
         );
-        assert_eq!(wp.height(), steps.len());
-        let time = wp.column("solve_time_ms").unwrap().f64().unwrap();
-        assert_eq!(time.get(0), Some(4.0));
-        assert_eq!(time.get(6), Some(0.9));
-        let used = wp.column("used").unwrap().str().unwrap();
-        assert_eq!(used.get(1), Some("dls"));
-        let fallback = wp.column("fallback").unwrap().bool().unwrap();
-        assert_eq!(fallback.get(1), Some(true));
-        assert_eq!(fallback.get(0), Some(false));
-        let a3 = wp.column("a3_rad").unwrap().f64().unwrap();
-        assert_eq!(a3.get(0), Some(0.3));
-        assert_eq!(a3.get(2), None);
-        let a2 = wp.column("a2_rad").unwrap().f64().unwrap();
-        assert_eq!(a2.get(2), Some(2.0));
-        let tip_z = wp.column("tip_z_mm").unwrap().f64().unwrap();
-        assert_eq!(tip_z.get(3), Some(3.5));
-        let path_col = wp.column("path").unwrap().u32().unwrap();
-        assert_eq!(path_col.get(2), Some(1));
+        assert_eq!(wp.rows(), steps.len());
+        let cell = |name: &str, row: usize| wp.cell(name, row).unwrap();
+        assert_eq!(cell("used", 1), "dls");
+        assert_eq!(cell("fallback", 1), "yes");
+        assert_eq!(cell("fallback", 0), "no");
+        assert_eq!(cell("qp_status", 0), "solved");
+        assert_eq!(cell("qp_status", 4), "-");
+        assert_eq!(cell("a3_rad", 0), "0.30");
+        assert_eq!(cell("a3_rad", 2), "–");
+        assert_eq!(cell("a2_rad", 2), "2.00");
+        assert_eq!(cell("path", 2), "1");
 
-        let file = File::open(dir.path().join("paths.parquet")).unwrap();
-        let pt = ParquetReader::new(file).finish().unwrap();
-        assert_eq!(pt.height(), paths.len());
-        assert_eq!(pt.width(), 10);
-        let red = pt.column("shape_reduction_pct").unwrap().f64().unwrap();
-        assert_eq!(red.get(0), Some(50.0));
-        assert_eq!(red.get(2), None);
-        assert_eq!(red.get(3), None);
-        let controller = pt.column("controller").unwrap().str().unwrap();
-        assert_eq!(controller.get(4), Some("dls"));
-        let tip = pt.column("max_tip_error_mm").unwrap().f64().unwrap();
-        assert_eq!(tip.get(1), Some(3.0));
-        let fallbacks = pt.column("fallbacks").unwrap().u32().unwrap();
-        assert_eq!(fallbacks.get(0), Some(1));
+        let pt = paths_table(&paths);
+        assert_eq!(pt.rows(), paths.len());
+        assert_eq!(pt.names().len(), 10);
+        assert_eq!(pt.cell("shape_reduction_pct", 0).unwrap(), "50.00");
+        assert_eq!(pt.cell("shape_reduction_pct", 2).unwrap(), "–");
+        assert_eq!(pt.cell("controller", 4).unwrap(), "dls");
 
-        for (stem, rows, width) in [("waypoints", steps.len(), 23), ("paths", paths.len(), 10)] {
-            let csv = CsvReadOptions::default()
-                .with_has_header(true)
-                .try_into_reader_with_file_path(Some(dir.path().join(format!("{stem}.csv"))))
-                .unwrap()
-                .finish()
-                .unwrap();
-            assert_eq!(csv.height(), rows, "{stem}.csv");
-            assert_eq!(csv.width(), width, "{stem}.csv");
-        }
+        let dir = tempfile::tempdir().unwrap();
+        write_tables(dir.path(), &steps, &paths).unwrap();
         let text = std::fs::read_to_string(dir.path().join("paths.csv")).unwrap();
         let mut lines = text.lines();
         assert_eq!(
@@ -576,15 +406,24 @@ mod tests {
             Some("0,qp-shape,2,1.0,2.0,1,10.0,1.0,1.0,50.0")
         );
         assert_eq!(lines.nth(1), Some("2,qp-shape,2,2.0,6.0,0,5.0,1.0,1.0,"));
-        let csv = CsvReadOptions::default()
-            .with_has_header(true)
-            .try_into_reader_with_file_path(Some(dir.path().join("waypoints.csv")))
-            .unwrap()
-            .finish()
-            .unwrap();
-        let l1 = csv.column("l1_mm").unwrap().f64().unwrap();
-        assert_eq!(l1.get(2), Some(40.0));
-        assert_eq!(csv.column("a3_rad").unwrap().null_count(), 1);
+        let text = std::fs::read_to_string(dir.path().join("waypoints.csv")).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 1 + steps.len());
+        assert_eq!(
+            lines[1],
+            "0,0,qp-shape,qp-shape,false,solved,0,0.5,0.25,0.75,4.0,1.0,2.0,3.0,1.5,2.5,3.5,\
+             45.0,35.0,25.0,0.1,0.2,0.3"
+        );
+        assert!(
+            lines[3].ends_with(",40.0,30.0,20.0,1.0,2.0,"),
+            "{}",
+            lines[3]
+        );
+        assert!(lines[5].contains(",dls,false,-,"), "{}", lines[5]);
+        for stem in ["waypoints", "paths"] {
+            let pq = std::fs::read(dir.path().join(format!("{stem}.parquet"))).unwrap();
+            assert_eq!(&pq[..4], b"PAR1", "{stem}");
+        }
     }
 
     #[test]
@@ -600,10 +439,9 @@ mod tests {
         ] {
             assert!(sub.join(name).is_file(), "{name}");
         }
-        let file = File::open(sub.join("paths.parquet")).unwrap();
-        let pt = ParquetReader::new(file).finish().unwrap();
-        assert_eq!(pt.height(), 0);
-        assert_eq!(pt.width(), 10);
+        let text = std::fs::read_to_string(sub.join("paths.csv")).unwrap();
+        assert_eq!(text.lines().count(), 1);
+        assert_eq!(text.lines().next().unwrap().split(',').count(), 10);
     }
 
     #[test]

@@ -20,8 +20,8 @@ use ctr_figures::style::{
     ordered_controllers,
 };
 use ctr_figures::{DrawResult, Figure, FigureError, Symbol, txt};
+use ctr_robot::ControllerKind;
 
-use super::output::display_name;
 use super::records::{BackboneTrace, PathRecord};
 use crate::error::{ReplayError, Result};
 
@@ -63,7 +63,7 @@ impl Figure for MaxErrorsFigure<'_> {
             .iter()
             .map(|c| {
                 (
-                    display_name(c).to_owned(),
+                    ControllerKind::display_name_of(c).to_owned(),
                     Symbol::Series(controller_color(c), controller_marker(c)),
                 )
             })
@@ -199,7 +199,7 @@ impl Figure for DistributionsFigure<'_> {
             .iter()
             .map(|c| {
                 (
-                    display_name(c).to_owned(),
+                    ControllerKind::display_name_of(c).to_owned(),
                     Symbol::Line(controller_color(c), 14),
                 )
             })
@@ -463,7 +463,7 @@ impl Figure for BackboneFigure<'_> {
         )];
         for c in ordered_controllers(self.traces.iter().map(|t| t.controller.as_str())) {
             legend.push((
-                format!("final, {}", display_name(&c)),
+                format!("final, {}", ControllerKind::display_name_of(&c)),
                 Symbol::Line(controller_color(&c), 5),
             ));
         }
@@ -487,7 +487,10 @@ impl Figure for BackboneFigure<'_> {
         for (column, trace) in columns.iter().zip(self.traces) {
             let views = caption(
                 column,
-                &format!("{}: x–z and y–z views", display_name(&trace.controller)),
+                &format!(
+                    "{}: x–z and y–z views",
+                    ControllerKind::display_name_of(&trace.controller)
+                ),
                 caption_px,
             )?;
             let views = views.split_evenly((1, 2));

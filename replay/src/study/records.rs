@@ -1,39 +1,25 @@
-//! The simulation study's records: one per controller and waypoint, one per controller and
-//! path, the backbone traces behind Fig. 5, and the summary behind Table II.
+//! The simulation study's records: one per controller and waypoint ([`WaypointRecord`], around
+//! the [`StepRecord`] the bag replay writes too), one per controller and path
+//! ([`PathRecord`]), the backbone traces behind Fig. 5 ([`BackboneTrace`]), and the summary
+//! behind Table II ([`ControllerSummary`], of the statistics in [`crate::stats`]).
 
 use serde::{Deserialize, Serialize};
+
+pub use crate::stats::{Mean, MeanMedian, MeanStd};
+use crate::steps::StepRecord;
 
 /// One controller's step at one waypoint of one path.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WaypointRecord {
     /// Path index (0-based).
     pub path: u32,
-    /// Waypoint index along the path (0-based).
-    pub waypoint: u32,
-    /// Controller key: `dls`, `qp-tip` or `qp-shape`.
+    /// Controller key: `dls`, `qp-tip`, `qp-shape` (or `qp-shape-m6`.. in the m sweep).
     pub controller: String,
-    /// The controller that produced the step: the controller itself, or `dls` on a fallback.
-    pub used: String,
-    /// Whether Algorithm 1 fell back to DLS at this waypoint.
-    pub fallback: bool,
-    /// The QP solver's status (`solved`, `almost-solved`, `max-iterations`, ...), `-` for DLS.
-    pub qp_status: String,
-    /// The DLS iterations taken (0 when DLS did not run).
-    pub dls_iterations: u32,
-    /// Tip error after the step, full model (mm).
-    pub tip_error_mm: f64,
-    /// Shape error at the controller's m points after the step (mean distance, mm).
-    pub shape_error_points_mm: f64,
-    /// Evaluation shape error after the step: mean distance over the backbone every 1 mm (mm).
-    pub shape_error_mm: f64,
-    /// Wall time of the step (model, Jacobians, QP, check, fallback) (ms).
-    pub solve_time_ms: f64,
     /// The commanded waypoint (mm).
     pub target_mm: [f64; 3],
-    /// The tip after the step (mm).
-    pub tip_mm: [f64; 3],
-    /// The joint values after the step, `[l1, l2, l3, a1, a2, a3]` (mm, rad).
-    pub q: Vec<f64>,
+    /// What the controller did there (waypoint index along the path, errors, joint values).
+    #[serde(flatten)]
+    pub step: StepRecord,
 }
 
 /// One controller over one path.
@@ -73,31 +59,6 @@ pub struct BackboneTrace {
     pub waypoints_mm: Vec<[f64; 3]>,
     /// The backbone after each waypoint's step, sampled from base to tip (mm).
     pub backbones_mm: Vec<Vec<[f64; 3]>>,
-}
-
-/// Mean and standard deviation (population).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct MeanStd {
-    /// Mean.
-    pub mean: f64,
-    /// Standard deviation.
-    pub std: f64,
-}
-
-/// A mean alone.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Mean {
-    /// Mean (null in JSON when there is nothing to average).
-    pub mean: Option<f64>,
-}
-
-/// Mean and median.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct MeanMedian {
-    /// Mean.
-    pub mean: f64,
-    /// Median.
-    pub median: f64,
 }
 
 /// One controller's row of Table II.

@@ -1,20 +1,23 @@
-//! Running the study: every chosen controller on the same tip paths (in parallel over paths),
-//! the per-waypoint and per-path records, the per-path shape reduction against DLS, and the
-//! backbone traces of one path for Fig. 5.
+//! Running the study ([`run_study`]): every variant (a controller with its settings) on the
+//! same tip paths, in parallel over paths. Following one path (`follow_path`) gives a
+//! `PathOutcome`: one *run* per variant, a controller's pass over the path's waypoints
+//! (`run_variant`), with its per-waypoint and per-path records and, on the traced path, the
+//! backbone traces for Fig. 5. Then the per-path shape reduction against DLS.
 
 use std::path::PathBuf;
 
 use ctr_robot::{
     ControllerKind, ControllerSettings, JointLimits, KinematicsSettings, Model, ShapeControl,
-    TubeSet,
+    TubeSet, reduction_pct,
 };
+use ctr_tables::stats;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use super::output::median;
 use super::records::{BackboneTrace, PathRecord, WaypointRecord};
 use crate::error::{ReplayError, Result};
 use crate::paths::{PathSettings, TipPath, Workspace, WorkspaceSettings, generate_paths};
+use crate::steps::StepRecord;
 
 /// One controller variant of the study: a controller with its settings, under a key.
 #[derive(Clone, Debug)]
@@ -67,13 +70,24 @@ pub struct StudyResult {
     pub traces: Vec<BackboneTrace>,
 }
 
-/// Run the study; `on_path_done` is called once per finished path (from worker threads).
+/// Runs the study: draws the tip paths, then follows each path with every variant (in
+/// parallel over paths); `on_path_done` is called once per finished path
+/// (from worker threads).
+///
+/// # Errors
+///
+/// [`ReplayError::BadSetting`] for no paths, no variants or a thread pool that cannot be
+/// built; the workspace's and the paths' errors; a controller that cannot start or refuses a
+/// step.
 pub fn run_study(config: &StudyConfig, on_path_done: &(dyn Fn() + Sync)) -> Result<StudyResult> {
     if config.count == 0 {
-        return Err(ReplayError::BadSetting("--count must be at least 1".into()));
+        return Err(ReplayError::bad_setting("count", "must be at least 1"));
     }
     if config.variants.is_empty() {
-        return Err(ReplayError::BadSetting("no controllers chosen".into()));
+        return Err(ReplayError::bad_setting(
+            "variants",
+            "choose at least one controller",
+        ));
     }
     let limits = JointLimits::new(&config.tube_set);
     let model = Model::new(config.tube_set.clone(), KinematicsSettings::default())?;
@@ -83,7 +97,7 @@ pub fn run_study(config: &StudyConfig, on_path_done: &(dyn Fn() + Sync)) -> Resu
             b = b.num_threads(t);
         }
         b.build()
-            .map_err(|e| ReplayError::BadSetting(format!("--threads: {e}")))?
+            .map_err(|e| ReplayError::bad_setting("threads", e.to_string()))?
     };
     pool.install(|| {
         let workspace = Workspace::load_or_compute(
@@ -94,22 +108,22 @@ pub fn run_study(config: &StudyConfig, on_path_done: &(dyn Fn() + Sync)) -> Resu
         )?;
         let tip_paths =
             generate_paths(&model, &workspace, &config.paths, config.seed, config.count)?;
-        let per_path: Vec<Result<PathOutput>> = tip_paths
+        let outcomes: Vec<Result<PathOutcome>> = tip_paths
             .par_iter()
             .map(|path| {
-                let out = run_path(&model, &limits, config, path);
+                let outcome = follow_path(&model, &limits, config, path);
                 on_path_done();
-                out
+                outcome
             })
             .collect();
         let mut steps = Vec::new();
         let mut paths = Vec::new();
         let mut traces = Vec::new();
-        for out in per_path {
-            let out = out?;
-            steps.extend(out.steps);
-            paths.extend(out.paths);
-            traces.extend(out.traces);
+        for outcome in outcomes {
+            let outcome = outcome?;
+            steps.extend(outcome.steps);
+            paths.extend(outcome.paths);
+            traces.extend(outcome.traces);
         }
         add_reductions(&mut paths);
         Ok(StudyResult {
@@ -122,99 +136,120 @@ pub fn run_study(config: &StudyConfig, on_path_done: &(dyn Fn() + Sync)) -> Resu
     })
 }
 
-struct PathOutput {
+/// What the study gets from one tip path: every variant's run over it.
+struct PathOutcome {
+    /// One record per variant and waypoint, by variant then waypoint.
     steps: Vec<WaypointRecord>,
+    /// One record per variant.
     paths: Vec<PathRecord>,
+    /// The backbone traces, when this is the traced path.
     traces: Vec<BackboneTrace>,
 }
 
-fn run_path(
+/// One variant's run over one tip path: its records, and the trace when it is traced.
+struct VariantRun {
+    steps: Vec<WaypointRecord>,
+    path: PathRecord,
+    trace: Option<BackboneTrace>,
+}
+
+/// Follows `path` with every variant of `config`, one after the other.
+fn follow_path(
     model: &Model,
     limits: &JointLimits,
     config: &StudyConfig,
     path: &TipPath,
-) -> Result<PathOutput> {
-    let mut out = PathOutput {
+) -> Result<PathOutcome> {
+    let mut outcome = PathOutcome {
         steps: Vec::new(),
         paths: Vec::new(),
         traces: Vec::new(),
     };
+    for variant in &config.variants {
+        let traced = path.index == config.trace_path
+            && matches!(variant.kind, ControllerKind::Dls | ControllerKind::QpShape);
+        let run = run_variant(model, limits, config, variant, path, traced)?;
+        outcome.steps.extend(run.steps);
+        outcome.paths.push(run.path);
+        outcome.traces.extend(run.trace);
+    }
+    Ok(outcome)
+}
+
+/// Runs `variant` over the waypoints of `path` from the study's `q_init`: a step per waypoint,
+/// its record, the path's maxima and times, and (when `traced`) the backbone at every step.
+fn run_variant(
+    model: &Model,
+    limits: &JointLimits,
+    config: &StudyConfig,
+    variant: &Variant,
+    path: &TipPath,
+    traced: bool,
+) -> Result<VariantRun> {
     // The controllers start at q_init and are given every waypoint, the first (the smoothing
     // spline's start, within a fraction of a mm of the tip at q_init) included.
     let waypoints = &path.waypoints_mm[..];
-    for variant in &config.variants {
-        let mut ctl = ShapeControl::new(
-            model,
-            limits.clone(),
-            variant.kind,
-            variant.settings.clone(),
-            &config.paths.q_init,
-        )?;
-        let traced = path.index == config.trace_path
-            && matches!(variant.kind, ControllerKind::Dls | ControllerKind::QpShape);
-        let mut backbones = Vec::new();
-        let mut times = Vec::with_capacity(waypoints.len());
-        let mut rec = PathRecord {
+    let mut ctl = ShapeControl::new(
+        model,
+        limits.clone(),
+        variant.kind,
+        variant.settings.clone(),
+        &config.paths.q_init,
+    )?;
+    let mut backbones = Vec::new();
+    let mut times = Vec::with_capacity(waypoints.len());
+    let mut steps = Vec::with_capacity(waypoints.len());
+    let mut rec = PathRecord {
+        path: path.index,
+        controller: variant.key.clone(),
+        waypoints: waypoints.len() as u32,
+        max_tip_error_mm: 0.0,
+        max_shape_error_mm: 0.0,
+        fallbacks: 0,
+        fallback_pct: 0.0,
+        mean_time_ms: 0.0,
+        median_time_ms: 0.0,
+        shape_reduction_pct: None,
+    };
+    for (k, w) in waypoints.iter().enumerate() {
+        let report = ctl.step(Vector3::from(*w))?;
+        if traced {
+            let mut b = vec![[0.0; 3]];
+            b.extend(report.backbone_mm.iter().map(|p| [p.x, p.y, p.z]));
+            backbones.push(b);
+        }
+        let step = StepRecord::from_report(k as u32, report);
+        times.push(step.solve_time_ms);
+        rec.max_tip_error_mm = rec.max_tip_error_mm.max(step.tip_error_mm);
+        rec.max_shape_error_mm = rec.max_shape_error_mm.max(step.shape_error_mm);
+        rec.fallbacks += u32::from(step.fallback);
+        steps.push(WaypointRecord {
             path: path.index,
             controller: variant.key.clone(),
-            waypoints: waypoints.len() as u32,
-            max_tip_error_mm: 0.0,
-            max_shape_error_mm: 0.0,
-            fallbacks: 0,
-            fallback_pct: 0.0,
-            mean_time_ms: 0.0,
-            median_time_ms: 0.0,
-            shape_reduction_pct: None,
-        };
-        for (k, w) in waypoints.iter().enumerate() {
-            let target = Vector3::from(*w);
-            let r = ctl.step(target)?;
-            let time_ms = r.solve_time.as_secs_f64() * 1e3;
-            times.push(time_ms);
-            rec.max_tip_error_mm = rec.max_tip_error_mm.max(r.tip_error_mm);
-            rec.max_shape_error_mm = rec.max_shape_error_mm.max(r.shape_error_mm);
-            rec.fallbacks += u32::from(r.fallback);
-            if traced {
-                let mut b = vec![[0.0; 3]];
-                b.extend(r.backbone_mm.iter().map(|p| [p.x, p.y, p.z]));
-                backbones.push(b);
-            }
-            out.steps.push(WaypointRecord {
-                path: path.index,
-                waypoint: k as u32,
-                controller: variant.key.clone(),
-                used: r.used.key().into(),
-                fallback: r.fallback,
-                qp_status: r.qp_status.map_or("-", |s| s.as_str()).into(),
-                dls_iterations: r.dls_iterations,
-                tip_error_mm: r.tip_error_mm,
-                shape_error_points_mm: r.shape_error_points_mm,
-                shape_error_mm: r.shape_error_mm,
-                solve_time_ms: time_ms,
-                target_mm: *w,
-                tip_mm: [r.tip_mm.x, r.tip_mm.y, r.tip_mm.z],
-                q: r.q,
-            });
-        }
-        if !waypoints.is_empty() {
-            rec.fallback_pct = 100.0 * f64::from(rec.fallbacks) / waypoints.len() as f64;
-            rec.mean_time_ms = times.iter().sum::<f64>() / times.len() as f64;
-            rec.median_time_ms = median(&times);
-        }
-        out.paths.push(rec);
-        if traced {
-            out.traces.push(BackboneTrace {
-                path: path.index,
-                controller: variant.key.clone(),
-                waypoints_mm: path.waypoints_mm.clone(),
-                backbones_mm: backbones,
-            });
-        }
+            target_mm: *w,
+            step,
+        });
     }
-    Ok(out)
+    if !waypoints.is_empty() {
+        rec.fallback_pct = 100.0 * f64::from(rec.fallbacks) / waypoints.len() as f64;
+        rec.mean_time_ms = stats::mean(&times);
+        rec.median_time_ms = stats::median(&times);
+    }
+    let trace = traced.then(|| BackboneTrace {
+        path: path.index,
+        controller: variant.key.clone(),
+        waypoints_mm: path.waypoints_mm.clone(),
+        backbones_mm: backbones,
+    });
+    Ok(VariantRun {
+        steps,
+        path: rec,
+        trace,
+    })
 }
 
-/// Per-path reduction of the maximum shape error against the DLS run of the same path.
+/// Per-path reduction of the maximum shape error against the DLS run of the same path
+/// ([`ctr_robot::reduction_pct`]).
 fn add_reductions(paths: &mut [PathRecord]) {
     let dls: std::collections::HashMap<u32, f64> = paths
         .iter()
@@ -227,8 +262,7 @@ fn add_reductions(paths: &mut [PathRecord]) {
         }
         p.shape_reduction_pct = dls
             .get(&p.path)
-            .filter(|&&e| e > 0.0)
-            .map(|e| (e - p.max_shape_error_mm) / e * 100.0);
+            .and_then(|&e_dls| reduction_pct(p.max_shape_error_mm, e_dls));
     }
 }
 
@@ -237,10 +271,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn median_and_reductions() {
-        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
-        assert!(median(&[]).is_nan());
+    fn reductions_against_dls_on_the_same_path() {
         let rec = |path, c: &str, e| PathRecord {
             path,
             controller: c.into(),
