@@ -5,7 +5,7 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use ctr_analyze::{Background, BaseHint, RgbImage, SegmentSettings, Segmenter};
-use ctr_bench::{Backbone, Camera, CameraConfig, CameraView, Scene};
+use ctr_bench::{Backbone, CameraConfig, CameraView, Scene, SimCamera};
 use ctr_robot::{Model, TubeSet};
 use nalgebra::Vector3;
 
@@ -23,7 +23,7 @@ fn case(width: u32, height: u32) -> Case {
         height,
         ..CameraConfig::default()
     };
-    let cam = Camera::from_config(&cfg, 3);
+    let cam = SimCamera::from_config(&cfg, 3);
     let model = Model::new(TubeSet::builtin("1").unwrap(), Default::default()).unwrap();
     let q = [60.0, 45.0, 30.0, 0.6, -0.4, 0.2];
     let backbone = Backbone::from_model(&model, &q, None, 1.0).unwrap().0;

@@ -1,4 +1,13 @@
-//! `ctr-analyze`: segments camera images and calibrates the cameras of CTR sessions.
+//! `ctr-analyze`: the 2D pixel shape-error report of CTR sessions (the paper's Section V-B),
+//! and the segmentation and camera calibration it is built on.
+//!
+//! The main job is [`report`]: [`report::make_report`] takes runs (recorded sessions and
+//! `ctr-replay bag --render` replays of them), segments the robot in every frame of the
+//! measured phases, compares each centerline with the desired shape of its instant projected
+//! through the camera's calibration, and writes per target, phase and camera the maximum pixel
+//! shape error of QP Shape and DLS Tip and their reduction ratio, the per-run and per-frame
+//! tables, the computation time per waypoint, the paper's Figs. 8 and 9 and `index.html`.
+//! Its steps, each usable on its own:
 //!
 //! - [`segment`]: the robot's centerline in a frame, in pixels (x right, y down, the centre of
 //!   pixel column c, row r at (c, r)), base first ([`Segmenter::segment`]).
@@ -7,7 +16,8 @@
 //! - [`calibrate`]: a camera's 3x4 projection from robot-frame points (m) and pixels
 //!   (normalized DLT, then Levenberg–Marquardt), from a session's calibration phase
 //!   ([`calibrate::session::calibrate_camera`]) or as the session recorded it.
-//! - [`curve`]: polyline helpers (resampling, point-to-polyline distance).
+//! - [`metrics`]: the pixel shape errors of one frame; [`curve`]: polyline helpers
+//!   (resampling, point-to-polyline distance); [`image_io`]: decoding and writing images.
 //!
 //! Segmenting one frame: a grey tube on a pink background, entering from the left.
 //!

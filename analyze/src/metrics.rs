@@ -1,8 +1,9 @@
 //! The 2D shape-error metrics of Section V-B, in pixels: the paper's error (the maximum
 //! distance from the segmented centerline to the projected desired curve, point to segment),
 //! and as secondary figures the symmetric Hausdorff distance (point to segment both ways) and
-//! the discrete Fréchet distance between the two point sequences; and the reduction ratio
-//! `r = (e_DLS - e_QP) / e_DLS x 100`.
+//! the discrete Fréchet distance between the two point sequences. (The reduction ratio
+//! `r = (e_DLS - e_QP) / e_DLS x 100` between two such errors is [`ctr_robot::reduction_pct`],
+//! shared with the replay study.)
 
 use crate::curve::{Point, distance_to_polyline};
 
@@ -76,12 +77,6 @@ pub fn shape_errors(centerline: &[Point], desired: &[Point]) -> Option<ShapeErro
     })
 }
 
-/// The reduction ratio `(e_dls - e_qp) / e_dls x 100` (%); None unless `e_dls` is positive and
-/// both are finite.
-pub fn reduction_pct(e_qp: f64, e_dls: f64) -> Option<f64> {
-    (e_qp.is_finite() && e_dls.is_finite() && e_dls > 0.0).then(|| (e_dls - e_qp) / e_dls * 100.0)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -133,13 +128,5 @@ mod tests {
         assert!(shape_errors(&[], &line(0.0, 3)).is_none());
         assert!(shape_errors(&line(0.0, 3), &[]).is_none());
         assert_eq!(discrete_frechet_px(&[], &line(0.0, 3)), f64::INFINITY);
-    }
-
-    #[test]
-    fn reduction_ratio_follows_the_paper() {
-        assert_eq!(reduction_pct(5.0, 10.0), Some(50.0));
-        assert_eq!(reduction_pct(12.0, 10.0), Some(-20.0));
-        assert_eq!(reduction_pct(1.0, 0.0), None);
-        assert_eq!(reduction_pct(f64::NAN, 3.0), None);
     }
 }

@@ -4,16 +4,15 @@
 //! calibration) to within the segmentation's accuracy; the recorded run is measured against
 //! the replay's desired shape; the camera chosen is the one in the plane of the motion; the
 //! tables have a row per target, phase and camera; and an input that is not a run is named.
-#![allow(clippy::unwrap_used)]
 
 use std::path::{Path, PathBuf};
 
 use ctr_analyze::metrics::shape_errors;
 use ctr_analyze::report::build::build;
 use ctr_analyze::report::measure::{path_points_m, project_curve};
-use ctr_analyze::report::{CalibrationMode, ReportConfig, run_report};
+use ctr_analyze::report::{CalibrationMode, ReportConfig, make_report};
 use ctr_formats::msgs::Path as PathMsg;
-use ctr_formats::{SessionReader, topics};
+use ctr_formats::{SessionReader, Warnings, topics};
 
 fn sample(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -47,7 +46,7 @@ fn backbones(path: &Path) -> Vec<(u64, Vec<[f64; 3]>)> {
 fn pixel_errors_agree_with_the_true_shape_and_the_tables_are_complete() {
     let dir = tempfile::tempdir().unwrap();
     let inputs = vec![sample("target1.mcap"), sample("target1.dls.mcap")];
-    let report = run_report(&config(inputs, dir.path()), &|_| {}).unwrap();
+    let report = make_report(&config(inputs, dir.path()), &|_| {}).unwrap();
     assert_eq!(report.runs.len(), 2);
 
     let mut compared = 0;
@@ -92,14 +91,14 @@ fn pixel_errors_agree_with_the_true_shape_and_the_tables_are_complete() {
         "worst difference from the true shape's error: {worst} px"
     );
 
-    let b = &report.built;
+    let b = &report.content;
     assert_eq!(b.cameras_chosen.len(), 1);
     // Target 1 lies towards -y (9 mm) more than +x (7 mm): the y-z camera shows more motion.
     assert_eq!(b.cameras_chosen[0].camera, "cam_yz");
     assert_eq!(b.cameras_chosen[0].chosen_by, "lateral motion");
     assert_eq!(b.reduction.len(), 4, "2 phases x 2 cameras");
     // --camera overrides the choice; one that matches nothing is a note.
-    let mut notes = Vec::new();
+    let mut notes = Warnings::new();
     let given = [
         ("target1".to_owned(), "cam_xz".to_owned()),
         ("target9".to_owned(), "cam_xz".to_owned()),
@@ -114,11 +113,12 @@ fn pixel_errors_agree_with_the_true_shape_and_the_tables_are_complete() {
     );
     assert!(
         notes
+            .lines()
             .iter()
-            .any(|n| n.contains("no run has target target9")),
+            .any(|n| n == "--camera target9=cam_xz: no run has target target9"),
         "{notes:?}"
     );
-    let mut notes = Vec::new();
+    let mut notes = Warnings::new();
     let b3 = build(
         &report.runs,
         &[("target1".into(), "cam_top".into())],
@@ -126,7 +126,10 @@ fn pixel_errors_agree_with_the_true_shape_and_the_tables_are_complete() {
     );
     assert_eq!(b3.cameras_chosen[0].camera, "cam_yz");
     assert!(
-        notes.iter().any(|n| n.contains("no camera cam_top")),
+        notes
+            .lines()
+            .iter()
+            .any(|n| n.contains("no camera cam_top")),
         "{notes:?}"
     );
     for row in &b.reduction {
@@ -178,14 +181,14 @@ fn an_input_that_is_not_a_run_is_named_and_a_folder_skips_it() {
     let dir = tempfile::tempdir().unwrap();
     let junk = dir.path().join("junk.mcap");
     std::fs::write(&junk, b"not an mcap file").unwrap();
-    let err = run_report(
+    let err = make_report(
         &config(vec![junk.clone()], &dir.path().join("out")),
         &|_| {},
     )
     .unwrap_err();
     assert!(err.to_string().contains("junk.mcap"), "{err}");
     // In a folder it is skipped with a note, and with nothing else there is no run at all.
-    let err = run_report(
+    let err = make_report(
         &config(vec![dir.path().to_path_buf()], &dir.path().join("out")),
         &|_| {},
     )

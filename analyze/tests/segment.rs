@@ -2,11 +2,8 @@
 //! robot, specular highlight, JPEG): every centerline point within 1.5 px of the true
 //! projected backbone, base first, the tip at the true tip; frames without the robot get
 //! `no_robot`; settings and statuses serialize.
-#![allow(clippy::unwrap_used)]
 
-mod common;
-
-use common::{background, base_hint, camera, frame, max_distance, robot, truth};
+use crate::common::{background, base_hint, camera, frame, max_distance, robot, truth};
 use ctr_analyze::{
     Background, BaseHint, RgbImage, SegmentSettings, SegmentStatus, Segmenter, Threshold,
 };

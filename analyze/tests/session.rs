@@ -2,13 +2,13 @@
 //! of both cameras segmented against the pre-insertion background and compared with the
 //! modelled backbone (`/ctr/backbone`) projected through the recorded true calibration; the
 //! cameras calibrated from the calibration phase and compared with the true calibration.
-#![allow(clippy::unwrap_used)]
 
 use std::path::PathBuf;
 
 use ctr_analyze::calibrate::session::{SessionCalibrationSettings, calibrate_camera};
 use ctr_analyze::curve::distance_to_polyline;
 use ctr_analyze::{BaseSource, SegmentSettings, SegmentStatus, Session};
+use ctr_formats::events::EventKind;
 use ctr_formats::msgs::Path as NavPath;
 
 fn sample(name: &str) -> PathBuf {
@@ -21,7 +21,7 @@ fn sample(name: &str) -> PathBuf {
 fn every_session_frame_is_segmented_on_the_modelled_backbone() {
     let session = Session::open(&sample("target1.mcap")).unwrap();
     assert_eq!(session.cameras(), ["cam_xz", "cam_yz"]);
-    let insertion = session.event_time("insertion").unwrap();
+    let insertion = session.event_time(EventKind::Insertion).unwrap();
     let backbones = session
         .reader()
         .decoded::<NavPath>("/ctr/backbone")

@@ -1,13 +1,16 @@
 //! Camera calibration: a camera's 3x4 projection from the robot frame (metres) to pixels
-//! ([`Projection`]), estimated from point–pixel correspondences ([`estimate_projection`]):
-//! Hartley-normalized DLT, then Levenberg–Marquardt on the 11 degrees of freedom (the 12
-//! entries on the unit sphere, steps in its tangent space) minimizing the reprojection error.
+//! ([`Projection`]: its normalisation and base hint; the pinhole projection itself is
+//! [`ctr_formats::projection::project_m`]), estimated from point–pixel correspondences
+//! ([`estimate_projection`]): Hartley-normalized DLT, then Levenberg–Marquardt on the 11
+//! degrees of freedom (the 12 entries on the unit sphere, steps in its tangent space)
+//! minimizing the reprojection error.
 //! Degenerate sets (too few points, coplanar, no unique solution) are refused with the
 //! figures that show why. `session.rs` pairs a session's EM tip positions with segmented tips.
 
 mod lm;
 pub mod session;
 
+use ctr_formats::projection::project_m;
 use nalgebra::{DMatrix, Matrix3, Matrix3x4, Matrix4, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
@@ -55,10 +58,11 @@ impl Projection {
         }
     }
 
-    /// The pixel of a point (m), or `None` if it is behind the camera (`w <= 0`).
+    /// The pixel of a point (m), or `None` if it is behind the camera: the one pinhole
+    /// projection, [`ctr_formats::projection::project_m`] (cut off at `w <=`
+    /// [`ctr_formats::projection::MIN_DEPTH`]), which the bench renders through too.
     pub fn project(&self, p_m: [f64; 3]) -> Option<[f64; 2]> {
-        let h = self.matrix * Vector4::new(p_m[0], p_m[1], p_m[2], 1.0);
-        (h.z > 0.0).then(|| [h.x / h.z, h.y / h.z])
+        project_m(&self.to_row_major(), p_m)
     }
 
     /// The base hint this calibration gives: the insertion point (the robot frame's origin)
@@ -118,16 +122,16 @@ impl CalibrationSettings {
     ///
     /// # Errors
     ///
-    /// [`AnalyzeError::BadSettings`] naming the bad field.
+    /// [`AnalyzeError::BadSetting`] naming the bad setting.
     pub fn validate(&self) -> Result<()> {
         if self.min_points < 6 {
-            return Err(AnalyzeError::bad_settings(
+            return Err(AnalyzeError::bad_setting(
                 "min_points",
                 "must be at least 6",
             ));
         }
         if !(self.min_non_planarity.is_finite() && (0.0..1.0).contains(&self.min_non_planarity)) {
-            return Err(AnalyzeError::bad_settings(
+            return Err(AnalyzeError::bad_setting(
                 "min_non_planarity",
                 "must be in [0, 1)",
             ));
@@ -186,7 +190,7 @@ fn degenerate(reason: String) -> AnalyzeError {
 ///
 /// [`AnalyzeError::DegenerateCalibration`] for too few points, values that are not finite,
 /// (nearly) coplanar points or a DLT without a unique solution;
-/// [`AnalyzeError::BadSettings`] for invalid settings.
+/// [`AnalyzeError::BadSetting`] for invalid settings.
 pub fn estimate_projection(
     points: &[Correspondence],
     settings: &CalibrationSettings,
@@ -251,14 +255,12 @@ pub fn estimate_projection(
     })
 }
 
-/// `P` or `-P`, whichever puts most points in front of the camera (`w > 0`).
+/// `P` or `-P`, whichever puts most points in front of the camera (those
+/// [`Projection::project`] gives a pixel).
 fn orient(p: Projection, points: &[Correspondence]) -> Projection {
     let in_front = points
         .iter()
-        .filter(|c| {
-            let h = p.matrix * Vector4::new(c.point_m[0], c.point_m[1], c.point_m[2], 1.0);
-            h.z > 0.0
-        })
+        .filter(|c| p.project(c.point_m).is_some())
         .count();
     if 2 * in_front >= points.len() {
         p

@@ -3,6 +3,7 @@
 //! each dwell, the estimate from those pairs, and its difference from the calibration the
 //! session recorded (over the calibration points and over a grid of workspace points).
 
+use ctr_formats::events::EventKind;
 use ctr_formats::msgs::PoseStamped;
 use ctr_formats::topics;
 use serde::{Deserialize, Serialize};
@@ -99,7 +100,7 @@ fn dwells(session: &Session, skip: f64) -> Vec<(usize, Option<[f64; 3]>, u64, u6
     session
         .events()
         .iter()
-        .filter(|e| e.name == "calibration_point")
+        .filter(|e| e.name == EventKind::CalibrationPoint.name())
         .enumerate()
         .map(|(k, e)| {
             let detail: serde_json::Value =

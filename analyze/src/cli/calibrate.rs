@@ -10,18 +10,19 @@ use ctr_analyze::Session;
 use ctr_analyze::calibrate::session::{
     CameraCalibrationResult, SessionCalibrationSettings, calibrate_camera,
 };
+use ctr_cli_support::outln;
 use serde_json::json;
 
 #[derive(Debug, Args)]
 pub struct CalibrateArgs {
     /// The session file (MCAP).
-    session: PathBuf,
+    pub(super) session: PathBuf,
     /// Only these cameras (default: every camera in the session).
     #[arg(long = "camera", value_name = "NAME")]
-    cameras: Vec<String>,
+    pub(super) cameras: Vec<String>,
     /// Print JSON.
     #[arg(long)]
-    json: bool,
+    pub(super) json: bool,
 }
 
 pub fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
@@ -56,7 +57,7 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
             print_text(&mut out, r);
         }
     }
-    super::emit(&out)?;
+    ctr_cli_support::emit(&out)?;
     Ok(if results.iter().all(|r| r.estimate.is_ok()) {
         ExitCode::SUCCESS
     } else {

@@ -5,12 +5,15 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, ValueEnum};
+use ctr_analyze::AnalyzeError;
+use ctr_analyze::report::build::CHOSEN_BY_OVERRIDE;
 use ctr_analyze::report::output::reduction_table;
-use ctr_analyze::report::{CalibrationMode, ReportConfig, ReportEvent, run_report};
+use ctr_analyze::report::{CalibrationMode, ReportConfig, ReportEvent, make_report};
 use ctr_analyze::{SegmentSettings, Threshold};
+use ctr_cli_support::outln;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum CalibrationArg {
+pub(super) enum CalibrationArg {
     /// The calibration each run recorded (/<camera>/calibration), else an estimate.
     Auto,
     /// Only the recorded calibrations.
@@ -26,23 +29,23 @@ pub struct ReportArgs {
     /// as files or folders (a folder's *.mcap files; those that are not runs are skipped with
     /// a note).
     #[arg(value_name = "PATHS", required = true)]
-    inputs: Vec<PathBuf>,
+    pub(super) inputs: Vec<PathBuf>,
     /// Output folder (created if missing).
     #[arg(long, value_name = "DIR")]
-    out: PathBuf,
+    pub(super) out: PathBuf,
     /// Where each camera's calibration comes from.
     #[arg(long, value_enum, default_value = "auto")]
-    calibration: CalibrationArg,
+    pub(super) calibration: CalibrationArg,
     /// The camera to report for a target, as TARGET=CAMERA (repeatable); by default the one
     /// in which the commanded tip moves farthest from the insertion axis.
     #[arg(long = "camera", value_name = "TARGET=CAMERA", value_parser = parse_camera)]
-    cameras: Vec<(String, String)>,
+    pub(super) cameras: Vec<(String, String)>,
     /// A fixed threshold on the background difference (0-255) instead of Otsu's.
     #[arg(long, value_parser = clap::value_parser!(u8).range(1..))]
-    threshold: Option<u8>,
+    pub(super) threshold: Option<u8>,
     /// Do not print the summary.
     #[arg(long)]
-    quiet: bool,
+    pub(super) quiet: bool,
 }
 
 fn parse_camera(s: &str) -> Result<(String, String), String> {
@@ -57,7 +60,7 @@ fn parse_camera(s: &str) -> Result<(String, String), String> {
 }
 
 impl ReportArgs {
-    fn config(&self) -> ReportConfig {
+    pub(super) fn config(&self) -> ReportConfig {
         ReportConfig {
             inputs: self.inputs.clone(),
             out_dir: self.out.clone(),
@@ -78,12 +81,12 @@ impl ReportArgs {
 
 pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     let config = args.config();
-    let bar = super::progress_bar(
+    let bar = ctr_cli_support::progress_bar(
         None,
         "{spinner} {msg} [{bar:30}] {pos}/{len} cameras ({elapsed})",
     );
     bar.set_message("opening runs");
-    let report = run_report(&config, &|event| match event {
+    let report = make_report(&config, &|event| match event {
         ReportEvent::Opened { cameras, .. } => {
             bar.set_length(cameras as u64);
             bar.set_message("segmenting and measuring");
@@ -93,8 +96,17 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
             bar.inc(1);
         }
         ReportEvent::Writing => bar.set_message("writing tables and plots"),
-    })?;
+    });
     bar.finish_and_clear();
+    let report = report.map_err(|e| {
+        let recorded_missing = matches!(e, AnalyzeError::NoRecordedCalibration { .. });
+        let e = anyhow::Error::new(e);
+        if recorded_missing {
+            e.context("--calibration recorded (try --calibration estimated)")
+        } else {
+            e
+        }
+    })?;
     if args.quiet {
         return Ok(ExitCode::SUCCESS);
     }
@@ -103,11 +115,11 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         out,
         "{} runs, {} targets -> {}",
         report.runs.len(),
-        report.built.targets.len(),
+        report.content.targets.len(),
         config.out_dir.display()
     );
-    for c in &report.built.cameras_chosen {
-        let why = if c.chosen_by == "--camera" {
+    for c in &report.content.cameras_chosen {
+        let why = if c.chosen_by == CHOSEN_BY_OVERRIDE {
             "(--camera)"
         } else {
             "shows the motion"
@@ -115,14 +127,14 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         outln!(out, "target {}: camera {} {why}", c.target, c.camera);
     }
     let chosen: Vec<_> = report
-        .built
+        .content
         .reduction
         .iter()
         .filter(|r| r.chosen)
         .cloned()
         .collect();
     outln!(out, "\n{}", reduction_table(&chosen).markdown());
-    for t in &report.built.controller_timing {
+    for t in &report.content.controller_timing {
         outln!(
             out,
             "{}: {} waypoints, mean computation time {} ms per waypoint",
@@ -139,6 +151,6 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         "\nopen {}",
         config.out_dir.join("index.html").display()
     );
-    super::emit(&out)?;
+    ctr_cli_support::emit(&out)?;
     Ok(ExitCode::SUCCESS)
 }

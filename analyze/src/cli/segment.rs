@@ -10,18 +10,19 @@ use ctr_analyze::{
     Background, BaseHint, BaseSource, RgbImage, SegmentSettings, Segmenter, Session, Threshold,
     segment::overlay,
 };
+use ctr_cli_support::outln;
 
 #[derive(Debug, Args)]
 pub struct SegmentArgs {
     /// The image (JPEG or PNG). Not with --session.
-    image: Option<PathBuf>,
+    pub(super) image: Option<PathBuf>,
     /// The background: an image of the same scene without the robot.
     #[arg(long, value_name = "IMAGE")]
-    background: Option<PathBuf>,
+    pub(super) background: Option<PathBuf>,
     /// The base (insertion point) pixel, `X,Y`. Without it the robot is taken to enter from
     /// the image's left edge (for a session frame: the recorded calibration gives it).
     #[arg(long, value_name = "X,Y", value_parser = parse_point)]
-    base: Option<[f64; 2]>,
+    pub(super) base: Option<[f64; 2]>,
     /// Take the image from this session file instead (with --camera and --frame).
     #[arg(
         long,
@@ -29,25 +30,32 @@ pub struct SegmentArgs {
         requires = "camera",
         conflicts_with = "image"
     )]
-    session: Option<PathBuf>,
+    pub(super) session: Option<PathBuf>,
     /// The session camera, e.g. `cam_yz`.
-    #[arg(long, requires = "session")]
-    camera: Option<String>,
+    // `requires` alone lets `IMAGE --camera C` through (clap does not enforce a requirement
+    // that conflicts with an argument given), hence the conflict with the image as well.
+    #[arg(long, requires = "session", conflicts_with = "image")]
+    pub(super) camera: Option<String>,
     /// The frame index on the camera's topic (0 is the first).
-    #[arg(long, default_value_t = 0, requires = "session")]
-    frame: usize,
+    #[arg(
+        long,
+        default_value_t = 0,
+        requires = "session",
+        conflicts_with = "image"
+    )]
+    pub(super) frame: usize,
     /// A fixed threshold on the difference (0-255) instead of Otsu's.
     #[arg(long, value_parser = clap::value_parser!(u8).range(1..))]
-    threshold: Option<u8>,
+    pub(super) threshold: Option<u8>,
     /// Spacing of the centerline points (px).
     #[arg(long, default_value_t = 2.0)]
-    spacing: f64,
+    pub(super) spacing: f64,
     /// Print JSON: {"status", "centerline": [[x, y], ...], "length_px", ...}.
     #[arg(long)]
-    json: bool,
+    pub(super) json: bool,
     /// Write the image with the centerline drawn on it (PNG).
     #[arg(long, value_name = "OUT.png")]
-    overlay: Option<PathBuf>,
+    pub(super) overlay: Option<PathBuf>,
 }
 
 fn parse_point(s: &str) -> Result<[f64; 2], String> {
@@ -172,7 +180,7 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
             outln!(out, "  {:.3} {:.3}", p[0], p[1]);
         }
     }
-    super::emit(&out)?;
+    ctr_cli_support::emit(&out)?;
     Ok(if seg.is_ok() {
         ExitCode::SUCCESS
     } else {

@@ -1,25 +1,30 @@
-//! From measured runs to the report's content ([`build`]): per run, camera and phase the
-//! maximum over frames ([`RunPhaseRow`]); per target, phase and camera the QP shape and DLS
-//! errors and their reduction ([`ReductionRow`]); the camera chosen per target (the one with
-//! the most lateral motion of the commanded tip, [`super::measure::lateral_motion_px`]); the
-//! computation time per waypoint; and the per-target data of the plots ([`TargetData`]).
+//! From measured runs to the report's content ([`build`], [`ReportContent`]): per run, camera
+//! and phase the maximum over frames ([`RunPhaseRow`]); per target, phase and camera the QP
+//! Shape and DLS Tip errors and their reduction ([`ReductionRow`]); the camera chosen per target
+//! (the one with the most lateral motion of the commanded tip,
+//! [`super::measure::lateral_motion_px`], unless one is given); the computation time per
+//! waypoint; and the per-target data of the plots ([`TargetData`]).
+//!
+//! Controllers are sorted by [`ControllerKind::order_of`] (QP Shape, QP Tip, DLS Tip, then
+//! unknown keys by name), and the reduction ratio is [`ctr_robot::reduction_pct`].
 
 use std::collections::BTreeSet;
 
+use ctr_formats::Warnings;
+use ctr_formats::events::Phase;
+use ctr_robot::{ControllerKind, reduction_pct};
 use serde::Serialize;
 
-use super::MeasuredRun;
 use super::measure::{CameraMeasure, lateral_motion_px};
-use super::model::{CameraData, FrameSample, PHASES, PhaseSpan, RunSeries, TargetData};
-use crate::metrics::reduction_pct;
+use super::plot_data::{CameraData, FrameSample, PhaseSpan, RunSeries, TargetData};
+use super::runs::RunKind;
+use super::{MeasuredRun, serialize_phase};
 
-/// Controller keys in report order (as in the paper's tables); others follow, sorted.
-pub const CONTROLLER_ORDER: [&str; 3] = ["qp-shape", "qp-tip", "dls"];
-
-/// The QP shape controller's key (the `qp` of `e_qp_px`).
-pub const QP_SHAPE: &str = "qp-shape";
-/// The DLS controller's key.
-pub const DLS: &str = "dls";
+/// [`CameraChoice::chosen_by`] of a camera given for its target (the report's tables show it
+/// as the command line's option that gives it).
+pub const CHOSEN_BY_OVERRIDE: &str = "--camera";
+/// [`CameraChoice::chosen_by`] of the camera that shows the most lateral motion.
+pub const CHOSEN_BY_MOTION: &str = "lateral motion";
 
 /// One run, camera and phase.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -36,8 +41,9 @@ pub struct RunPhaseRow {
     pub camera: String,
     /// Whether it is the target's chosen camera.
     pub chosen: bool,
-    /// Phase.
-    pub phase: String,
+    /// Phase (serialized by name).
+    #[serde(serialize_with = "serialize_phase")]
+    pub phase: Phase,
     /// Frames in the phase.
     pub frames: u64,
     /// Frames measured (segmented, with a desired shape).
@@ -56,13 +62,14 @@ pub struct RunPhaseRow {
     pub desired_source: String,
 }
 
-/// One target, phase and camera: QP shape against DLS.
+/// One target, phase and camera: QP Shape against DLS Tip.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ReductionRow {
     /// Target label.
     pub target: String,
-    /// Phase.
-    pub phase: String,
+    /// Phase (serialized by name).
+    #[serde(serialize_with = "serialize_phase")]
+    pub phase: Phase,
     /// Camera.
     pub camera: String,
     /// Whether it is the target's chosen camera.
@@ -133,15 +140,16 @@ pub struct CameraChoice {
     pub target: String,
     /// The chosen camera.
     pub camera: String,
-    /// `lateral motion` (the most lateral motion of the commanded tip) or `--camera`.
+    /// [`CHOSEN_BY_MOTION`] (the most lateral motion of the commanded tip) or
+    /// [`CHOSEN_BY_OVERRIDE`] (given for the target).
     pub chosen_by: String,
     /// Each camera's lateral motion of the commanded tip (RMS px), by name.
     pub lateral_motion_px: Vec<(String, Option<f64>)>,
 }
 
-/// The report's content.
+/// The report's content: the rows of its tables and the data of its plots.
 #[derive(Clone, Debug, Default, Serialize)]
-pub struct Built {
+pub struct ReportContent {
     /// Per target, the data of its plots.
     pub targets: Vec<TargetData>,
     /// Per target, phase and camera.
@@ -156,14 +164,7 @@ pub struct Built {
     pub cameras_chosen: Vec<CameraChoice>,
 }
 
-/// The position of `controller` in report order.
-pub fn controller_rank(controller: &str) -> usize {
-    CONTROLLER_ORDER
-        .iter()
-        .position(|c| *c == controller)
-        .unwrap_or(CONTROLLER_ORDER.len())
-}
-
+/// The largest finite value, if any.
 fn fmax(values: impl Iterator<Item = f64>) -> Option<f64> {
     values.filter(|v| v.is_finite()).reduce(f64::max)
 }
@@ -175,22 +176,40 @@ fn opt_max(a: Option<f64>, b: Option<f64>) -> Option<f64> {
     }
 }
 
-/// The phase figures of one camera of one run.
-fn phase_figures(cam: &CameraMeasure, phase: &str) -> (u64, u64, [Option<f64>; 4]) {
-    let frames: Vec<_> = cam.frames.iter().filter(|f| f.phase == phase).collect();
-    let errors: Vec<_> = frames.iter().filter_map(|f| f.errors).collect();
-    let mean = (!errors.is_empty())
-        .then(|| errors.iter().map(|e| e.mean_px).sum::<f64>() / errors.len() as f64);
-    (
-        frames.len() as u64,
-        errors.len() as u64,
-        [
-            fmax(errors.iter().map(|e| e.max_px)),
-            mean,
-            fmax(errors.iter().map(|e| e.hausdorff_px)),
-            fmax(errors.iter().map(|e| e.frechet_px)),
-        ],
-    )
+/// One camera of one run over one phase: its frames, those measured, and the figures over
+/// the measured ones (px; `None` without any).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PhaseFigures {
+    /// Frames in the phase.
+    frames: u64,
+    /// Frames measured (segmented, with a desired shape).
+    measured: u64,
+    /// Maximum over frames of the pixel shape error.
+    max_px: Option<f64>,
+    /// Mean over frames of the mean centerline-to-desired distance.
+    mean_px: Option<f64>,
+    /// Maximum over frames of the Hausdorff distance.
+    hausdorff_px: Option<f64>,
+    /// Maximum over frames of the discrete Fréchet distance.
+    frechet_px: Option<f64>,
+}
+
+impl PhaseFigures {
+    /// The figures of `camera` over `phase`.
+    fn of(camera: &CameraMeasure, phase: Phase) -> Self {
+        let frames: Vec<_> = camera.frames.iter().filter(|f| f.phase == phase).collect();
+        let errors: Vec<_> = frames.iter().filter_map(|f| f.errors).collect();
+        let mean_px = (!errors.is_empty())
+            .then(|| errors.iter().map(|e| e.mean_px).sum::<f64>() / errors.len() as f64);
+        Self {
+            frames: frames.len() as u64,
+            measured: errors.len() as u64,
+            max_px: fmax(errors.iter().map(|e| e.max_px)),
+            mean_px,
+            hausdorff_px: fmax(errors.iter().map(|e| e.hausdorff_px)),
+            frechet_px: fmax(errors.iter().map(|e| e.frechet_px)),
+        }
+    }
 }
 
 /// Builds the report's content from `runs`; `cameras` names the camera to report for some
@@ -199,74 +218,97 @@ fn phase_figures(cam: &CameraMeasure, phase: &str) -> (u64, u64, [Option<f64>; 4
 pub fn build(
     runs: &[MeasuredRun],
     cameras: &[(String, String)],
-    warnings: &mut Vec<String>,
-) -> Built {
+    warnings: &mut Warnings,
+) -> ReportContent {
     let targets: BTreeSet<&str> = runs.iter().map(|r| r.run.target.as_str()).collect();
-    let mut built = Built::default();
+    let mut content = ReportContent::default();
     for target in targets {
         let mut group: Vec<&MeasuredRun> = runs.iter().filter(|r| r.run.target == target).collect();
-        group.sort_by_key(|r| (controller_rank(&r.run.controller), r.run.name.clone()));
-        let chosen = cameras
+        group.sort_by_key(|r| {
+            (
+                ControllerKind::order_of(&r.run.controller),
+                r.run.name.clone(),
+            )
+        });
+        let given = cameras
             .iter()
             .find(|(t, _)| t == target)
             .map(|(_, c)| c.as_str());
-        build_target(target, &group, chosen, &mut built, warnings);
+        build_target(target, &group, given, &mut content, warnings);
     }
     for (t, c) in cameras {
-        if !built.targets.iter().any(|d| &d.target == t) {
-            warnings.push(format!("--camera {t}={c}: no run has target {t}"));
+        if !content.targets.iter().any(|d| &d.target == t) {
+            warnings.push(
+                format!("--camera {t}={c}"),
+                format!("no run has target {t}"),
+            );
         }
     }
-    let controllers: BTreeSet<&str> = runs.iter().map(|r| r.run.controller.as_str()).collect();
-    let mut controllers: Vec<&str> = controllers.into_iter().collect();
-    controllers.sort_by_key(|c| (controller_rank(c), c.to_string()));
-    for c in controllers {
-        let of: Vec<_> = runs.iter().filter(|r| r.run.controller == c).collect();
-        let waypoints: usize = of.iter().map(|r| r.measure.timing.waypoints).sum();
-        let total_ms: f64 = of
-            .iter()
-            .map(|r| r.measure.timing.mean_solve_ms * r.measure.timing.waypoints as f64)
-            .filter(|v| v.is_finite())
-            .sum();
-        built.controller_timing.push(ControllerTiming {
-            controller: c.to_owned(),
-            runs: of.len() as u64,
-            waypoints: waypoints as u64,
-            mean_solve_ms: (waypoints > 0).then(|| total_ms / waypoints as f64),
-        });
-    }
-    built
+    content.controller_timing = controller_timing(runs);
+    content
 }
 
+/// Adds one target's rows and plot data to `content`; `group` is its runs in report order.
 fn build_target(
     target: &str,
     group: &[&MeasuredRun],
     given_camera: Option<&str>,
-    built: &mut Built,
-    warnings: &mut Vec<String>,
+    content: &mut ReportContent,
+    warnings: &mut Warnings,
 ) {
-    let Some(first) = group.first() else {
+    let Some(source) = commands_source(group) else {
         return;
     };
-    // The commands and desired shape are the same for every run of the target's session; take
-    // them from a recorded run when there is one.
-    let source = group
-        .iter()
-        .find(|r| r.run.kind == super::runs::RunKind::Recorded)
-        .unwrap_or(first);
     let tips: Vec<[f64; 3]> = source
         .measure
         .tip_commands_mm
         .iter()
         .map(|(_, p)| *p)
         .collect();
-    let t0 = source.measure.start_nanos();
-    let secs = |t: u64| (t as f64 - t0 as f64) * 1e-9;
-
     let camera_names: BTreeSet<&str> = group
         .iter()
         .flat_map(|r| r.measure.cameras.iter().map(|c| c.camera.as_str()))
         .collect();
+    let choice = choose_camera(target, group, &camera_names, &tips, given_camera, warnings);
+    let chosen = choice.camera.clone();
+    content.cameras_chosen.push(choice);
+    warn_missing_controllers(target, group, warnings);
+    let mut cameras = Vec::new();
+    for &camera in &camera_names {
+        let is_chosen = camera == chosen;
+        let rows = run_phase_rows(target, group, camera, is_chosen, warnings);
+        content
+            .reduction
+            .extend(reduction_rows(target, camera, is_chosen, &rows));
+        content.run_phases.extend(rows);
+        cameras.push(camera_data(group, camera, is_chosen));
+    }
+    content.timing.extend(timing_rows(target, group));
+    content
+        .targets
+        .push(target_data(target, group, source, tips, cameras));
+}
+
+/// The run whose commands and desired shape stand for the target's (the same for every run of
+/// its session): a recorded one when there is one, else the first.
+fn commands_source<'a>(group: &[&'a MeasuredRun]) -> Option<&'a MeasuredRun> {
+    group
+        .iter()
+        .find(|r| r.run.kind == RunKind::Recorded)
+        .or(group.first())
+        .copied()
+}
+
+/// The camera to report for `target`: `given` if the runs have it (else a warning), otherwise
+/// the one in which the commanded tip `tips_mm` moves farthest from the insertion axis.
+fn choose_camera(
+    target: &str,
+    group: &[&MeasuredRun],
+    camera_names: &BTreeSet<&str>,
+    tips_mm: &[[f64; 3]],
+    given: Option<&str>,
+    warnings: &mut Warnings,
+) -> CameraChoice {
     let motion: Vec<(String, Option<f64>)> = camera_names
         .iter()
         .map(|&name| {
@@ -275,7 +317,7 @@ fn build_target(
                 .find_map(|r| r.measure.cameras.iter().find(|c| c.camera == name));
             (
                 name.to_owned(),
-                cam.and_then(|c| lateral_motion_px(&c.calibration.projection, &tips)),
+                cam.and_then(|c| lateral_motion_px(&c.calibration.projection, tips_mm)),
             )
         })
         .collect();
@@ -286,177 +328,278 @@ fn build_target(
         .map(|(n, _)| n.clone())
         .or_else(|| camera_names.first().map(|s| (*s).to_owned()))
         .unwrap_or_default();
-    let chosen = match given_camera {
+    let chosen = match given {
         Some(c) if camera_names.contains(c) => c.to_owned(),
         Some(c) => {
-            warnings.push(format!(
-                "--camera {target}={c}: the runs have no camera {c} ({}); reporting {by_motion}",
-                camera_names.iter().copied().collect::<Vec<_>>().join(", ")
-            ));
+            warnings.push(
+                format!("--camera {target}={c}"),
+                format!(
+                    "the runs have no camera {c} ({}); reporting {by_motion}",
+                    camera_names.iter().copied().collect::<Vec<_>>().join(", ")
+                ),
+            );
             by_motion
         }
         None => by_motion,
     };
-    built.cameras_chosen.push(CameraChoice {
+    CameraChoice {
         target: target.to_owned(),
-        camera: chosen.clone(),
-        chosen_by: if given_camera == Some(chosen.as_str()) {
-            "--camera".into()
+        chosen_by: if given == Some(chosen.as_str()) {
+            CHOSEN_BY_OVERRIDE.into()
         } else {
-            "lateral motion".into()
+            CHOSEN_BY_MOTION.into()
         },
+        camera: chosen,
         lateral_motion_px: motion,
-    });
-    for c in [QP_SHAPE, DLS] {
-        if !group.iter().any(|r| r.run.controller == c) {
-            warnings.push(format!(
-                "target {target}: no {c} run, so no reduction ratio (give its session or replay)"
-            ));
-        }
     }
+}
 
-    let mut cameras = Vec::new();
-    for &camera in &camera_names {
-        let mut series = Vec::new();
-        let mut width_height = (0, 0);
-        for r in group {
-            let Some(cam) = r.measure.cameras.iter().find(|c| c.camera == camera) else {
-                continue;
-            };
-            width_height = (cam.width, cam.height);
-            let run_t0 = r.measure.start_nanos();
-            for phase in PHASES {
-                let (frames, measured, [max, mean, hausdorff, frechet]) = phase_figures(cam, phase);
-                if frames == 0 {
-                    continue;
-                }
-                if measured < frames {
-                    let mut statuses: Vec<&str> = cam
-                        .frames
-                        .iter()
-                        .filter(|f| f.phase == phase && f.errors.is_none())
-                        .map(|f| f.status.as_str())
-                        .collect();
-                    statuses.sort_unstable();
-                    statuses.dedup();
-                    warnings.push(format!(
-                        "{}: {camera}, {phase}: {} of {frames} frames not measured ({})",
-                        r.run.name,
-                        frames - measured,
-                        statuses.join(", ")
-                    ));
-                }
-                built.run_phases.push(RunPhaseRow {
-                    target: target.to_owned(),
-                    run: r.run.name.clone(),
-                    kind: r.run.kind.key().to_owned(),
-                    controller: r.run.controller.clone(),
-                    camera: camera.to_owned(),
-                    chosen: camera == chosen,
-                    phase: phase.to_owned(),
-                    frames,
-                    measured,
-                    max_px: max,
-                    mean_px: mean,
-                    hausdorff_px: hausdorff,
-                    frechet_px: frechet,
-                    calibration: cam.calibration.source.clone(),
-                    desired_source: r.measure.desired_source.clone(),
-                });
-            }
-            series.push(RunSeries {
-                controller: r.run.controller.clone(),
-                run: r.run.name.clone(),
-                frames: cam
-                    .frames
-                    .iter()
-                    .map(|f| FrameSample {
-                        time_s: (f.log_time_nanos as f64 - run_t0 as f64) * 1e-9,
-                        phase: f.phase.to_owned(),
-                        error_px: f.errors.map(|e| e.max_px),
-                        centerline_px: f.centerline_px.clone(),
-                        desired_px: f.desired_px.clone(),
-                    })
-                    .collect(),
-            });
+/// A warning for each of QP Shape and DLS Tip that has no run of `target` (no reduction
+/// ratio without both).
+fn warn_missing_controllers(target: &str, group: &[&MeasuredRun], warnings: &mut Warnings) {
+    for c in [ControllerKind::QpShape, ControllerKind::Dls] {
+        if !group.iter().any(|r| r.run.controller == c.key()) {
+            warnings.push(
+                format!("target {target}"),
+                format!(
+                    "no {} run, so no reduction ratio (give its session or replay)",
+                    c.key()
+                ),
+            );
         }
-        for phase in PHASES {
-            let rows: Vec<&RunPhaseRow> = built
-                .run_phases
-                .iter()
-                .filter(|r| r.target == target && r.camera == camera && r.phase == phase)
-                .collect();
-            if rows.is_empty() {
-                continue;
-            }
-            let of = |c: &str, f: &dyn Fn(&RunPhaseRow) -> Option<f64>| {
-                rows.iter()
-                    .filter(|r| r.controller == c)
-                    .fold(None, |acc, r| opt_max(acc, f(r)))
-            };
-            let frames_of = |c: &str| {
-                rows.iter()
-                    .filter(|r| r.controller == c)
-                    .map(|r| r.measured)
-                    .sum()
-            };
-            let e_qp = of(QP_SHAPE, &|r| r.max_px);
-            let e_dls = of(DLS, &|r| r.max_px);
-            let (m_qp, m_dls) = (of(QP_SHAPE, &|r| r.mean_px), of(DLS, &|r| r.mean_px));
-            built.reduction.push(ReductionRow {
-                target: target.to_owned(),
-                phase: phase.to_owned(),
-                camera: camera.to_owned(),
-                chosen: camera == chosen,
-                e_qp_px: e_qp,
-                e_dls_px: e_dls,
-                reduction_pct: e_qp.zip(e_dls).and_then(|(q, d)| reduction_pct(q, d)),
-                hausdorff_qp_px: of(QP_SHAPE, &|r| r.hausdorff_px),
-                hausdorff_dls_px: of(DLS, &|r| r.hausdorff_px),
-                frechet_qp_px: of(QP_SHAPE, &|r| r.frechet_px),
-                frechet_dls_px: of(DLS, &|r| r.frechet_px),
-                mean_qp_px: m_qp,
-                mean_dls_px: m_dls,
-                mean_reduction_pct: m_qp.zip(m_dls).and_then(|(q, d)| reduction_pct(q, d)),
-                frames_qp: frames_of(QP_SHAPE),
-                frames_dls: frames_of(DLS),
-            });
-        }
-        cameras.push(CameraData {
-            camera: camera.to_owned(),
-            width: width_height.0,
-            height: width_height.1,
-            chosen: camera == chosen,
-            runs: series,
-        });
     }
+}
+
+/// The rows of `camera` per run of `group` and measured phase (phases without frames left
+/// out), with a warning for each phase with frames that were not measured.
+fn run_phase_rows(
+    target: &str,
+    group: &[&MeasuredRun],
+    camera: &str,
+    chosen: bool,
+    warnings: &mut Warnings,
+) -> Vec<RunPhaseRow> {
+    let mut rows = Vec::new();
     for r in group {
-        let t = r.measure.timing;
-        built.timing.push(TimingRow {
+        let Some(cam) = r.measure.cameras.iter().find(|c| c.camera == camera) else {
+            continue;
+        };
+        for phase in Phase::MEASURED {
+            let figures = PhaseFigures::of(cam, phase);
+            if figures.frames == 0 {
+                continue;
+            }
+            if figures.measured < figures.frames {
+                warn_unmeasured(r, cam, phase, figures, warnings);
+            }
+            rows.push(RunPhaseRow {
+                target: target.to_owned(),
+                run: r.run.name.clone(),
+                kind: r.run.kind.key().to_owned(),
+                controller: r.run.controller.clone(),
+                camera: camera.to_owned(),
+                chosen,
+                phase,
+                frames: figures.frames,
+                measured: figures.measured,
+                max_px: figures.max_px,
+                mean_px: figures.mean_px,
+                hausdorff_px: figures.hausdorff_px,
+                frechet_px: figures.frechet_px,
+                calibration: cam.calibration.source.clone(),
+                desired_source: r.measure.desired_source.clone(),
+            });
+        }
+    }
+    rows
+}
+
+/// The warning for the frames of `cam` in `phase` that were not measured, with their
+/// statuses.
+fn warn_unmeasured(
+    r: &MeasuredRun,
+    cam: &CameraMeasure,
+    phase: Phase,
+    figures: PhaseFigures,
+    warnings: &mut Warnings,
+) {
+    let mut statuses: Vec<&str> = cam
+        .frames
+        .iter()
+        .filter(|f| f.phase == phase && f.errors.is_none())
+        .map(|f| f.status.as_str())
+        .collect();
+    statuses.sort_unstable();
+    statuses.dedup();
+    warnings.push(
+        r.run.name.clone(),
+        format!(
+            "{}, {phase}: {} of {} frames not measured ({})",
+            cam.camera,
+            figures.frames - figures.measured,
+            figures.frames,
+            statuses.join(", ")
+        ),
+    );
+}
+
+/// QP Shape against DLS Tip in `camera` per measured phase, from the camera's `rows` (each
+/// controller's figure the largest over its runs).
+fn reduction_rows(
+    target: &str,
+    camera: &str,
+    chosen: bool,
+    rows: &[RunPhaseRow],
+) -> Vec<ReductionRow> {
+    let (qp, dls) = (ControllerKind::QpShape.key(), ControllerKind::Dls.key());
+    let mut out = Vec::new();
+    for phase in Phase::MEASURED {
+        let rows: Vec<&RunPhaseRow> = rows.iter().filter(|r| r.phase == phase).collect();
+        if rows.is_empty() {
+            continue;
+        }
+        let of = |c: &str, f: &dyn Fn(&RunPhaseRow) -> Option<f64>| {
+            rows.iter()
+                .filter(|r| r.controller == c)
+                .fold(None, |acc, r| opt_max(acc, f(r)))
+        };
+        let frames_of = |c: &str| {
+            rows.iter()
+                .filter(|r| r.controller == c)
+                .map(|r| r.measured)
+                .sum()
+        };
+        let e_qp = of(qp, &|r| r.max_px);
+        let e_dls = of(dls, &|r| r.max_px);
+        let (m_qp, m_dls) = (of(qp, &|r| r.mean_px), of(dls, &|r| r.mean_px));
+        out.push(ReductionRow {
             target: target.to_owned(),
-            run: r.run.name.clone(),
-            controller: r.run.controller.clone(),
-            waypoints: t.waypoints as u64,
-            mean_solve_ms: t.mean_solve_ms.is_finite().then_some(t.mean_solve_ms),
-            max_solve_ms: t.max_solve_ms.is_finite().then_some(t.max_solve_ms),
-            fallbacks: t.fallbacks as u64,
+            phase,
+            camera: camera.to_owned(),
+            chosen,
+            e_qp_px: e_qp,
+            e_dls_px: e_dls,
+            reduction_pct: e_qp.zip(e_dls).and_then(|(q, d)| reduction_pct(q, d)),
+            hausdorff_qp_px: of(qp, &|r| r.hausdorff_px),
+            hausdorff_dls_px: of(dls, &|r| r.hausdorff_px),
+            frechet_qp_px: of(qp, &|r| r.frechet_px),
+            frechet_dls_px: of(dls, &|r| r.frechet_px),
+            mean_qp_px: m_qp,
+            mean_dls_px: m_dls,
+            mean_reduction_pct: m_qp.zip(m_dls).and_then(|(q, d)| reduction_pct(q, d)),
+            frames_qp: frames_of(qp),
+            frames_dls: frames_of(dls),
         });
     }
-    built.targets.push(TargetData {
+    out
+}
+
+/// The plot data of `camera`: every run of `group` it saw, its frames timed from the run's
+/// own `navigation_start`.
+fn camera_data(group: &[&MeasuredRun], camera: &str, chosen: bool) -> CameraData {
+    let mut series = Vec::new();
+    let (mut width, mut height) = (0, 0);
+    for r in group {
+        let Some(cam) = r.measure.cameras.iter().find(|c| c.camera == camera) else {
+            continue;
+        };
+        (width, height) = (cam.width, cam.height);
+        let run_t0 = r.measure.start_nanos();
+        series.push(RunSeries {
+            controller: r.run.controller.clone(),
+            run: r.run.name.clone(),
+            frames: cam
+                .frames
+                .iter()
+                .map(|f| FrameSample {
+                    time_s: (f.log_time_nanos as f64 - run_t0 as f64) * 1e-9,
+                    phase: f.phase,
+                    error_px: f.errors.map(|e| e.max_px),
+                    centerline_px: f.centerline_px.clone(),
+                    desired_px: f.desired_px.clone(),
+                })
+                .collect(),
+        });
+    }
+    CameraData {
+        camera: camera.to_owned(),
+        width,
+        height,
+        chosen,
+        runs: series,
+    }
+}
+
+/// The computation time of each run of `group`.
+fn timing_rows(target: &str, group: &[&MeasuredRun]) -> Vec<TimingRow> {
+    group
+        .iter()
+        .map(|r| {
+            let t = r.measure.timing;
+            TimingRow {
+                target: target.to_owned(),
+                run: r.run.name.clone(),
+                controller: r.run.controller.clone(),
+                waypoints: t.waypoints as u64,
+                mean_solve_ms: t.mean_solve_ms.is_finite().then_some(t.mean_solve_ms),
+                max_solve_ms: t.max_solve_ms.is_finite().then_some(t.max_solve_ms),
+                fallbacks: t.fallbacks as u64,
+            }
+        })
+        .collect()
+}
+
+/// The plot data of `target`: the commands, desired shape and phases of `source` (times from
+/// its `navigation_start`), and the `cameras`.
+fn target_data(
+    target: &str,
+    group: &[&MeasuredRun],
+    source: &MeasuredRun,
+    tip_commands_mm: Vec<[f64; 3]>,
+    cameras: Vec<CameraData>,
+) -> TargetData {
+    let t0 = source.measure.start_nanos();
+    let secs = |t: u64| (t as f64 - t0 as f64) * 1e-9;
+    TargetData {
         target: target.to_owned(),
         target_mm: group.iter().find_map(|r| r.run.target_mm),
-        tip_commands_mm: tips,
+        tip_commands_mm,
         desired_mm: source.measure.desired_final_mm.clone(),
         phases: source
             .measure
             .phases
             .iter()
             .map(|p| PhaseSpan {
-                phase: p.phase.to_owned(),
+                phase: p.phase,
                 start_s: secs(p.start_nanos),
                 end_s: secs(p.end_nanos),
             })
             .collect(),
         cameras,
-    });
+    }
+}
+
+/// Each controller's computation time over all its runs, in report order.
+fn controller_timing(runs: &[MeasuredRun]) -> Vec<ControllerTiming> {
+    let controllers: BTreeSet<&str> = runs.iter().map(|r| r.run.controller.as_str()).collect();
+    let mut controllers: Vec<&str> = controllers.into_iter().collect();
+    controllers.sort_by_key(|c| (ControllerKind::order_of(c), c.to_string()));
+    controllers
+        .into_iter()
+        .map(|c| {
+            let of: Vec<_> = runs.iter().filter(|r| r.run.controller == c).collect();
+            let waypoints: usize = of.iter().map(|r| r.measure.timing.waypoints).sum();
+            let total_ms: f64 = of
+                .iter()
+                .map(|r| r.measure.timing.mean_solve_ms * r.measure.timing.waypoints as f64)
+                .filter(|v| v.is_finite())
+                .sum();
+            ControllerTiming {
+                controller: c.to_owned(),
+                runs: of.len() as u64,
+                waypoints: waypoints as u64,
+                mean_solve_ms: (waypoints > 0).then(|| total_ms / waypoints as f64),
+            }
+        })
+        .collect()
 }

@@ -4,10 +4,11 @@
 //! and the pixel shape errors between the two ([`crate::metrics::shape_errors`]). Also the
 //! controller's computation time per waypoint and the commanded tip positions.
 
+use ctr_formats::events::{EventKind, Phase};
 use ctr_formats::msgs::{ControllerStep, Path as PathMsg, PointStamped};
+use ctr_formats::projection::project_m;
 use ctr_formats::topics;
 
-use super::model::PHASES;
 use super::runs::Run;
 use crate::calibrate::Projection;
 use crate::error::Result;
@@ -19,8 +20,8 @@ use crate::session::{Session, segment_frames};
 /// (the last phase to `session_end`, or to the end of the file).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PhaseWindow {
-    /// `navigation` or `manipulation`.
-    pub phase: &'static str,
+    /// [`Phase::Navigation`] or [`Phase::Manipulation`].
+    pub phase: Phase,
     /// Start (ns, inclusive).
     pub start_nanos: u64,
     /// End (ns, exclusive).
@@ -34,31 +35,34 @@ pub struct PhaseWindow {
 ///
 /// [`crate::AnalyzeError::Session`] without a `navigation_start` event.
 pub fn phase_windows(session: &Session) -> Result<Vec<PhaseWindow>> {
-    let nav = session.event_time("navigation_start").ok_or_else(|| {
-        session.error("no `navigation_start` event: the measured phases are unknown")
+    let nav_start = EventKind::NavigationStart;
+    let nav = session.event_time(nav_start).ok_or_else(|| {
+        session.error(format!(
+            "no `{nav_start}` event: the measured phases are unknown"
+        ))
     })?;
     let manip = session
-        .event_time("manipulation_start")
+        .event_time(EventKind::ManipulationStart)
         .filter(|&t| t >= nav);
     let end = session
-        .event_time("session_end")
+        .event_time(EventKind::SessionEnd)
         .unwrap_or_else(|| last_log_time(session).saturating_add(1));
     let mut out = Vec::new();
     match manip {
         Some(m) => {
             out.push(PhaseWindow {
-                phase: PHASES[0],
+                phase: Phase::Navigation,
                 start_nanos: nav,
                 end_nanos: m,
             });
             out.push(PhaseWindow {
-                phase: PHASES[1],
+                phase: Phase::Manipulation,
                 start_nanos: m,
                 end_nanos: end.max(m),
             });
         }
         None => out.push(PhaseWindow {
-            phase: PHASES[0],
+            phase: Phase::Navigation,
             start_nanos: nav,
             end_nanos: end.max(nav),
         }),
@@ -78,7 +82,7 @@ fn last_log_time(session: &Session) -> u64 {
 }
 
 /// The phase of log time `t`, if it lies in a measured phase.
-pub fn phase_at(windows: &[PhaseWindow], t: u64) -> Option<&'static str> {
+pub fn phase_at(windows: &[PhaseWindow], t: u64) -> Option<Phase> {
     windows
         .iter()
         .find(|w| t >= w.start_nanos && t < w.end_nanos)
@@ -141,11 +145,13 @@ pub fn path_points_m(path: &PathMsg) -> Vec<[f64; 3]> {
         .collect()
 }
 
-/// `points_m` through `projection`, leaving out points behind the camera.
+/// `points_m` through `projection`, leaving out points behind the camera (as
+/// [`Projection::project`]).
 pub fn project_curve(projection: &Projection, points_m: &[[f64; 3]]) -> Vec<[f64; 2]> {
+    let row_major = projection.to_row_major();
     points_m
         .iter()
-        .filter_map(|&p| projection.project(p))
+        .filter_map(|&p| project_m(&row_major, p))
         .collect()
 }
 
@@ -168,7 +174,7 @@ pub struct FrameMeasure {
     /// Log time (ns).
     pub log_time_nanos: u64,
     /// Its phase.
-    pub phase: &'static str,
+    pub phase: Phase,
     /// The segmentation status (`ok`, `no_robot`, ...), or `no_desired_shape`.
     pub status: String,
     /// The errors, when both curves are known.
@@ -250,7 +256,7 @@ pub fn measure_camera(
     let (width, height) = (background.width(), background.height());
     let segmenter = Segmenter::new(background, segment.clone())?;
     // The frames of the measured phases (moved, not copied), with their index and phase.
-    let (indexed, measured): (Vec<(usize, &'static str)>, Vec<_>) = frames
+    let (indexed, measured): (Vec<(usize, Phase)>, Vec<_>) = frames
         .into_iter()
         .enumerate()
         .filter_map(|(k, f)| phase_at(phases, f.log_time_nanos).map(|p| ((k, p), f)))
@@ -426,19 +432,19 @@ mod tests {
     fn phases_split_at_their_events() {
         let w = [
             PhaseWindow {
-                phase: "navigation",
+                phase: Phase::Navigation,
                 start_nanos: 10,
                 end_nanos: 20,
             },
             PhaseWindow {
-                phase: "manipulation",
+                phase: Phase::Manipulation,
                 start_nanos: 20,
                 end_nanos: 30,
             },
         ];
         assert_eq!(phase_at(&w, 9), None);
-        assert_eq!(phase_at(&w, 10), Some("navigation"));
-        assert_eq!(phase_at(&w, 20), Some("manipulation"));
+        assert_eq!(phase_at(&w, 10), Some(Phase::Navigation));
+        assert_eq!(phase_at(&w, 20), Some(Phase::Manipulation));
         assert_eq!(phase_at(&w, 30), None);
     }
 

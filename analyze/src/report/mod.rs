@@ -1,10 +1,11 @@
-//! `ctr-analyze report` (Section V-B): runs (recorded sessions and `ctr-replay bag --render`
-//! replays) grouped by target and controller; per run, camera and measured phase the maximum
-//! over frames of the pixel shape error (the segmented centerline against the desired shape
-//! of the frame's instant, projected through the camera's calibration); the reduction ratio
-//! of QP shape against DLS per target, phase and camera, with the camera that shows the
-//! motion named per target; the controllers' computation time per waypoint; and the tables,
-//! plots and `index.html` ([`run_report`], written by [`output`]).
+//! `ctr-analyze report` (Section V-B), the crate's main job ([`make_report`]). A *run* is one
+//! measured recording: a recorded session or a `ctr-replay bag --render` replay of one
+//! ([`runs`]). Runs are grouped by target and controller; per run, camera and measured phase
+//! the maximum over frames of the pixel shape error (the segmented centerline against the
+//! desired shape of the frame's instant, projected through the camera's calibration,
+//! [`measure`]); the reduction ratio of QP Shape against DLS Tip per target, phase and camera,
+//! with the camera that shows the motion named per target; the controllers' computation time
+//! per waypoint ([`build`]); and the tables, plots and `index.html` ([`output`], [`plots`]).
 //!
 //! The desired shape is the one the replayer builds from the session's commands: a replay's
 //! own `/ctr/desired_shape`, and for a recorded session that of a replay of it among the
@@ -12,19 +13,31 @@
 
 pub mod build;
 pub mod measure;
-pub mod model;
 pub mod output;
+pub mod plot_data;
 pub mod plots;
 pub mod runs;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
+use ctr_formats::Warnings;
+use ctr_formats::events::Phase;
+use ctr_formats::topics;
+
 use crate::calibrate::session::{SessionCalibrationSettings, calibrate_camera};
 use crate::error::{AnalyzeError, Result};
 use crate::segment::SegmentSettings;
 use measure::{CalibrationUsed, RunMeasure, measure_run};
 use runs::{Run, RunKind, discover, open_run};
+
+/// A [`Phase`] in the report's JSON: its name (`navigation`, `manipulation`).
+pub(crate) fn serialize_phase<S: serde::Serializer>(
+    phase: &Phase,
+    serializer: S,
+) -> std::result::Result<S::Ok, S::Error> {
+    serializer.serialize_str(phase.name())
+}
 
 /// Where each camera's calibration comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -67,7 +80,7 @@ pub struct ReportConfig {
     pub cameras: Vec<(String, String)>,
 }
 
-/// Progress of [`run_report`].
+/// Progress of [`make_report`].
 #[derive(Clone, Debug)]
 pub enum ReportEvent<'a> {
     /// The runs are open: how many cameras will be measured in all.
@@ -95,15 +108,15 @@ pub struct MeasuredRun {
     pub measure: RunMeasure,
 }
 
-/// What [`run_report`] did.
+/// What [`make_report`] did.
 #[derive(Debug)]
 pub struct Report {
     /// The runs measured, in input order.
     pub runs: Vec<MeasuredRun>,
-    /// The tables and per-target data.
-    pub built: build::Built,
-    /// Files skipped (with why) and other notes.
-    pub warnings: Vec<String>,
+    /// The tables' rows and the plots' data.
+    pub content: build::ReportContent,
+    /// Files skipped (with why) and other notes, as the report's pages list them.
+    pub warnings: Warnings,
     /// The files written.
     pub files: Vec<PathBuf>,
 }
@@ -114,12 +127,16 @@ pub struct Report {
 /// # Errors
 ///
 /// A file given by name that is not a run; no runs at all.
-pub fn open_runs(inputs: &[PathBuf], warnings: &mut Vec<String>) -> Result<Vec<Run>> {
+pub fn open_runs(inputs: &[PathBuf], warnings: &mut Warnings) -> Result<Vec<Run>> {
     let mut runs = Vec::new();
     for (path, explicit) in discover(inputs)? {
         match open_run(&path) {
             Ok(run) => runs.push(run),
-            Err(e) if !explicit => warnings.push(format!("skipped {}: {e}", path.display())),
+            Err(e) if !explicit => warnings.note(format!(
+                "skipped {}: {}",
+                path.display(),
+                ctr_formats::error_chain(&e)
+            )),
             Err(e) => return Err(e),
         }
     }
@@ -191,10 +208,11 @@ fn calibrations(
                     rms_px: None,
                 },
                 (CalibrationMode::Recorded, None) => {
-                    return Err(run.session.error(format!(
-                        "--calibration recorded: no /{camera}/calibration topic \
-                         (try --calibration estimated)"
-                    )));
+                    return Err(AnalyzeError::NoRecordedCalibration {
+                        session: run.session.name().to_owned(),
+                        topic: topics::camera_calibration_topic(&camera),
+                        camera,
+                    });
                 }
                 (CalibrationMode::Auto | CalibrationMode::Estimated, _) => {
                     let key = (run.commands_id.clone(), camera.clone());
@@ -220,11 +238,13 @@ fn calibrations(
 /// # Errors
 ///
 /// Inputs that are not runs (see [`open_runs`]); a run without the events, desired shape or
-/// frames the measurement needs; a calibration that cannot be had; an output that cannot be
-/// written. Frames that cannot be segmented are not errors: they are counted per run.
-pub fn run_report(config: &ReportConfig, progress: &dyn Fn(ReportEvent<'_>)) -> Result<Report> {
+/// frames the measurement needs; a calibration that cannot be had
+/// ([`AnalyzeError::NoRecordedCalibration`] in [`CalibrationMode::Recorded`]); an output that
+/// cannot be written. Frames that cannot be segmented are not errors: they are counted per
+/// run.
+pub fn make_report(config: &ReportConfig, progress: &dyn Fn(ReportEvent<'_>)) -> Result<Report> {
     config.segment.validate()?;
-    let mut warnings = Vec::new();
+    let mut warnings = Warnings::new();
     let runs = open_runs(&config.inputs, &mut warnings)?;
     let calibrations = calibrations(&runs, config)?;
     progress(ReportEvent::Opened {
@@ -247,16 +267,16 @@ pub fn run_report(config: &ReportConfig, progress: &dyn Fn(ReportEvent<'_>)) -> 
         .zip(measures)
         .map(|(run, measure)| MeasuredRun { run, measure })
         .collect();
-    let built = build::build(&measured, &config.cameras, &mut warnings);
+    let content = build::build(&measured, &config.cameras, &mut warnings);
     progress(ReportEvent::Writing);
-    std::fs::create_dir_all(&config.out_dir).map_err(|source| AnalyzeError::Io {
+    std::fs::create_dir_all(&config.out_dir).map_err(|e| AnalyzeError::Output {
         path: config.out_dir.clone(),
-        source,
+        reason: e.to_string(),
     })?;
-    let files = output::write_all(&config.out_dir, config, &measured, &built, &warnings)?;
+    let files = output::write_all(&config.out_dir, config, &measured, &content, &warnings)?;
     Ok(Report {
         runs: measured,
-        built,
+        content,
         warnings,
         files,
     })

@@ -1,28 +1,22 @@
 //! The report's files ([`write_all`]): `reduction.{csv,parquet,md}` (per target, phase and
 //! camera), `runs.{csv,parquet}` (per run, camera and phase), `frames.{csv,parquet}` (per
 //! frame), `timing.{csv,parquet}` (computation time per waypoint), `summary.json`,
-//! `report.md`, the plots (PNG and SVG) and `index.html` showing all of them.
+//! `report.md`, the plots (PNG and SVG) and `index.html` showing all of them. Controllers are
+//! named by [`ControllerKind::display_name_of`] where a table shows a name, by key elsewhere;
+//! the notes are the warnings' [`Warnings::lines`].
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use ctr_formats::Warnings;
+use ctr_robot::ControllerKind;
+use ctr_tables::Table;
 use serde_json::json;
 
-use super::build::{Built, ReductionRow};
+use super::build::{ReductionRow, ReportContent};
 use super::plots;
 use super::{MeasuredRun, ReportConfig};
 use crate::error::{AnalyzeError, Result};
-use ctr_tables::Table;
-
-/// The display name of a controller key.
-pub fn display_name(controller: &str) -> &str {
-    match controller {
-        "qp-shape" => "QP shape",
-        "qp-tip" => "QP tip",
-        "dls" => "DLS",
-        other => other,
-    }
-}
 
 /// `label` made safe for a file name.
 pub fn file_stem(label: &str) -> String {
@@ -50,7 +44,7 @@ fn write_text(path: &Path, text: &str) -> Result<PathBuf> {
 pub fn reduction_table(rows: &[ReductionRow]) -> Table {
     Table::new()
         .str("target", rows.iter().map(|r| r.target.clone()))
-        .str("phase", rows.iter().map(|r| r.phase.clone()))
+        .str("phase", rows.iter().map(|r| r.phase.name().to_owned()))
         .str("camera", rows.iter().map(|r| r.camera.clone()))
         .bool("chosen", rows.iter().map(|r| r.chosen))
         .f64("e_qp_px", rows.iter().map(|r| r.e_qp_px))
@@ -71,7 +65,7 @@ pub fn reduction_table(rows: &[ReductionRow]) -> Table {
         .u64("frames_dls", rows.iter().map(|r| r.frames_dls))
 }
 
-fn runs_table(b: &Built) -> Table {
+fn runs_table(b: &ReportContent) -> Table {
     let r = &b.run_phases;
     Table::new()
         .str("target", r.iter().map(|r| r.target.clone()))
@@ -80,7 +74,7 @@ fn runs_table(b: &Built) -> Table {
         .str("controller", r.iter().map(|r| r.controller.clone()))
         .str("camera", r.iter().map(|r| r.camera.clone()))
         .bool("chosen", r.iter().map(|r| r.chosen))
-        .str("phase", r.iter().map(|r| r.phase.clone()))
+        .str("phase", r.iter().map(|r| r.phase.name().to_owned()))
         .u64("frames", r.iter().map(|r| r.frames))
         .u64("measured", r.iter().map(|r| r.measured))
         .f64("max_px", r.iter().map(|r| r.max_px))
@@ -104,7 +98,7 @@ fn frames_table(runs: &[MeasuredRun]) -> Table {
                     &r.run.name,
                     &r.run.controller,
                     &cam.camera,
-                    f.phase,
+                    f.phase.name(),
                     &f.status,
                 ]) {
                     col.push(v.to_owned());
@@ -135,7 +129,7 @@ fn frames_table(runs: &[MeasuredRun]) -> Table {
         .f64("frechet_px", e3)
 }
 
-fn timing_table(b: &Built) -> Table {
+fn timing_table(b: &ReportContent) -> Table {
     let r = &b.timing;
     Table::new()
         .str("target", r.iter().map(|r| r.target.clone()))
@@ -147,12 +141,13 @@ fn timing_table(b: &Built) -> Table {
         .u64("fallbacks", r.iter().map(|r| r.fallbacks))
 }
 
-fn controller_timing_table(b: &Built) -> Table {
+fn controller_timing_table(b: &ReportContent) -> Table {
     let r = &b.controller_timing;
     Table::new()
         .str(
             "controller",
-            r.iter().map(|r| display_name(&r.controller).to_owned()),
+            r.iter()
+                .map(|r| ControllerKind::display_name_of(&r.controller).to_owned()),
         )
         .u64("runs", r.iter().map(|r| r.runs))
         .u64("waypoints", r.iter().map(|r| r.waypoints))
@@ -165,12 +160,12 @@ fn controller_timing_table(b: &Built) -> Table {
 
 /// The headline table: per target the chosen camera's errors in each phase, as the paper
 /// reports them.
-fn headline_table(b: &Built) -> Table {
+fn headline_table(b: &ReportContent) -> Table {
     let rows: Vec<&ReductionRow> = b.reduction.iter().filter(|r| r.chosen).collect();
     Table::new()
         .str("target", rows.iter().map(|r| r.target.clone()))
         .str("camera", rows.iter().map(|r| r.camera.clone()))
-        .str("phase", rows.iter().map(|r| r.phase.clone()))
+        .str("phase", rows.iter().map(|r| r.phase.name().to_owned()))
         .f64("QP shape e (px)", rows.iter().map(|r| r.e_qp_px))
         .f64("DLS e (px)", rows.iter().map(|r| r.e_dls_px))
         .f64_with("reduction (%)", 1, rows.iter().map(|r| r.reduction_pct))
@@ -184,7 +179,7 @@ fn headline_table(b: &Built) -> Table {
 }
 
 /// The plots: (file stem, caption).
-fn plot_list(b: &Built) -> Vec<(String, String)> {
+fn plot_list(b: &ReportContent) -> Vec<(String, String)> {
     let mut out = vec![(
         "fig8_commands_3d".to_owned(),
         "Fig. 8: commanded tip positions, the smoothed desired shape at the end, and the targets \
@@ -196,9 +191,11 @@ fn plot_list(b: &Built) -> Vec<(String, String)> {
         out.push((
             format!("fig9_shapes_{s}"),
             format!(
-                "Fig. 9, {}: the segmented robot shape over time in each camera plane, QP shape \
-                 and DLS, with the projected desired shape",
-                t.target
+                "Fig. 9, {}: the segmented robot shape over time in each camera plane, {} and {}, \
+                 with the projected desired shape",
+                t.target,
+                ControllerKind::QpShape.display_name(),
+                ControllerKind::Dls.display_name()
             ),
         ));
         out.push((
@@ -212,7 +209,12 @@ fn plot_list(b: &Built) -> Vec<(String, String)> {
     out
 }
 
-fn markdown(config: &ReportConfig, runs: &[MeasuredRun], b: &Built, warnings: &[String]) -> String {
+fn markdown(
+    config: &ReportConfig,
+    runs: &[MeasuredRun],
+    b: &ReportContent,
+    warnings: &Warnings,
+) -> String {
     let mut s = String::from("# Shape-control report: 2D pixel shape error\n\n");
     let _ = writeln!(
         s,
@@ -300,7 +302,7 @@ fn markdown(config: &ReportConfig, runs: &[MeasuredRun], b: &Built, warnings: &[
     );
     if !warnings.is_empty() {
         let _ = writeln!(s, "## Notes\n");
-        for w in warnings {
+        for w in warnings.lines() {
             let _ = writeln!(s, "- {w}");
         }
         s.push('\n');
@@ -340,7 +342,7 @@ fn html_table(t: &Table) -> String {
     s
 }
 
-fn html(b: &Built, warnings: &[String]) -> String {
+fn html(b: &ReportContent, warnings: &Warnings) -> String {
     let mut s = String::from(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
          <title>Shape-control report</title>\n<style>\n\
@@ -372,8 +374,8 @@ fn html(b: &Built, warnings: &[String]) -> String {
     );
     if !warnings.is_empty() {
         s.push_str("<h2>Notes</h2>\n<ul>\n");
-        for w in warnings {
-            let _ = writeln!(s, "<li>{}</li>", html_escape(w));
+        for w in warnings.lines() {
+            let _ = writeln!(s, "<li>{}</li>", html_escape(&w));
         }
         s.push_str("</ul>\n");
     }
@@ -394,13 +396,14 @@ fn html(b: &Built, warnings: &[String]) -> String {
 ///
 /// # Errors
 ///
-/// [`AnalyzeError::Output`] naming the file that could not be written.
+/// [`AnalyzeError::Output`] or [`AnalyzeError::Table`] naming the file that could not be
+/// written.
 pub fn write_all(
     dir: &Path,
     config: &ReportConfig,
     runs: &[MeasuredRun],
-    b: &Built,
-    warnings: &[String],
+    b: &ReportContent,
+    warnings: &Warnings,
 ) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     files.extend(reduction_table(&b.reduction).write(dir, "reduction")?);
@@ -431,7 +434,7 @@ pub fn write_all(
         "timing": b.timing,
         "controller_timing": b.controller_timing,
         "cameras_chosen": b.cameras_chosen,
-        "warnings": warnings,
+        "warnings": warnings.lines(),
     });
     let text = serde_json::to_string_pretty(&summary).map_err(|e| AnalyzeError::Output {
         path: dir.join("summary.json"),

@@ -32,7 +32,7 @@ impl RunKind {
     }
 }
 
-/// One run of a report.
+/// One run of a report: one measured recording (a recorded session, or a replay of one).
 #[derive(Debug)]
 pub struct Run {
     /// The file.
@@ -145,14 +145,12 @@ pub fn open_run(path: &Path) -> Result<Run> {
     })
 }
 
-/// The top-level `name = "..."` of a scenario's TOML text.
+/// The top-level `name = "..."` of a scenario's TOML text (the recorded scenario's view;
+/// `None` for a scenario without a name or one that cannot be read).
 fn scenario_name(scenario: &str) -> Option<String> {
-    let table: toml::Table = toml::from_str(scenario).ok()?;
-    table
-        .get("name")
-        .and_then(toml::Value::as_str)
-        .filter(|s| !s.is_empty())
-        .map(str::to_owned)
+    ctr_formats::RecordedScenario::from_toml_str(scenario, "session metadata")
+        .ok()?
+        .name
 }
 
 /// `[x, y, z] mm ...` as three numbers.

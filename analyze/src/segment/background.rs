@@ -29,12 +29,13 @@ impl Background {
     ///
     /// # Errors
     ///
-    /// [`AnalyzeError::BadSettings`] (`frames`) for no frames,
+    /// [`AnalyzeError::Image`] (`background`) for no frames,
     /// [`AnalyzeError::SizeMismatch`] if the frames differ in size.
     pub fn median(frames: &[ImageRef<'_>]) -> Result<Self> {
-        let first = frames
-            .first()
-            .ok_or_else(|| AnalyzeError::bad_settings("frames", "no background frames"))?;
+        let first = frames.first().ok_or_else(|| AnalyzeError::Image {
+            name: "background".into(),
+            reason: "no frames to take the median of".into(),
+        })?;
         for f in frames {
             if (f.width, f.height) != (first.width, first.height) {
                 return Err(AnalyzeError::SizeMismatch {

@@ -152,7 +152,7 @@ impl Segmenter {
     ///
     /// # Errors
     ///
-    /// [`crate::AnalyzeError::BadSettings`] for invalid settings.
+    /// [`crate::AnalyzeError::BadSetting`] for invalid settings.
     pub fn new(background: Background, settings: SegmentSettings) -> Result<Self> {
         settings.validate()?;
         Ok(Self {

@@ -78,9 +78,9 @@ impl SegmentSettings {
     ///
     /// # Errors
     ///
-    /// [`AnalyzeError::BadSettings`] naming the first bad field.
+    /// [`AnalyzeError::BadSetting`] naming the first bad setting.
     pub fn validate(&self) -> Result<()> {
-        let bad = |field: &str, reason: String| AnalyzeError::bad_settings(field, reason);
+        let bad = |setting: &str, reason: String| AnalyzeError::bad_setting(setting, reason);
         if self.otsu_min > self.otsu_max {
             return Err(bad("otsu_min", "must not exceed otsu_max".into()));
         }

@@ -6,6 +6,7 @@
 
 use std::path::Path;
 
+use ctr_formats::events::EventKind;
 use ctr_formats::msgs::{CameraCalibration, CompressedImage, SessionEvent};
 use ctr_formats::{RosMessage, SessionReader, Stamped, topics};
 use rayon::prelude::*;
@@ -23,7 +24,8 @@ use crate::segment::{
 pub struct Event {
     /// Log time (ns).
     pub log_time_nanos: u64,
-    /// Name, e.g. `insertion`, `calibration_point`.
+    /// Name, e.g. `insertion`, `calibration_point` ([`EventKind::name`]; a name this build
+    /// does not know is kept as it is).
     pub name: String,
     /// Detail (JSON text).
     pub detail: String,
@@ -147,11 +149,11 @@ impl Session {
         &self.events
     }
 
-    /// The log time of the first event called `name`.
-    pub fn event_time(&self, name: &str) -> Option<u64> {
+    /// The log time of the first event of `kind`.
+    pub fn event_time(&self, kind: EventKind) -> Option<u64> {
         self.events
             .iter()
-            .find(|e| e.name == name)
+            .find(|e| e.name == kind.name())
             .map(|e| e.log_time_nanos)
     }
 
@@ -226,17 +228,20 @@ impl Session {
         camera: &str,
         frames: &[Stamped<CompressedImage>],
     ) -> Result<Background> {
-        let insertion = self
-            .event_time("insertion")
-            .ok_or_else(|| self.error("no `insertion` event: the background frames are unknown"))?;
+        let insertion = EventKind::Insertion;
+        let insertion_nanos = self.event_time(insertion).ok_or_else(|| {
+            self.error(format!(
+                "no `{insertion}` event: the background frames are unknown"
+            ))
+        })?;
         let decoded: Vec<RgbImage> = frames
             .par_iter()
-            .filter(|f| f.log_time_nanos < insertion)
+            .filter(|f| f.log_time_nanos < insertion_nanos)
             .filter_map(|f| RgbImage::decode(camera, &f.msg.data).ok())
             .collect();
         if decoded.is_empty() {
             return Err(self.error(format!(
-                "no decodable frame of {camera} before the `insertion` event"
+                "no decodable frame of {camera} before the `{insertion}` event"
             )));
         }
         let views: Vec<_> = decoded.iter().map(RgbImage::view).collect();
@@ -263,7 +268,7 @@ impl Session {
     ///
     /// # Errors
     ///
-    /// As [`Session::frames`], [`Session::background`]; [`AnalyzeError::BadSettings`].
+    /// As [`Session::frames`], [`Session::background`]; [`AnalyzeError::BadSetting`].
     pub fn segment_camera(
         &self,
         camera: &str,

@@ -5,13 +5,13 @@
 
 use ctr_analyze::curve::distance_to_polyline;
 use ctr_analyze::{Background, BaseHint, RgbImage};
-use ctr_bench::{Backbone, Camera, CameraConfig, CameraView, Scene};
+use ctr_bench::{Backbone, CameraConfig, CameraView, Scene, SimCamera};
 use ctr_robot::{Model, TubeSet};
 use nalgebra::Vector3;
 
 /// A bench camera `width` x `height` viewing `view`, slightly turned, with many clutter
 /// lines, pixel noise and JPEG at `quality`.
-pub fn camera(view: CameraView, width: u32, height: u32, quality: u8, seed: u64) -> Camera {
+pub fn camera(view: CameraView, width: u32, height: u32, quality: u8, seed: u64) -> SimCamera {
     let cfg = CameraConfig {
         view,
         width,
@@ -24,7 +24,7 @@ pub fn camera(view: CameraView, width: u32, height: u32, quality: u8, seed: u64)
         tilt_deg: 0.7,
         ..CameraConfig::default()
     };
-    Camera::from_config(&cfg, seed)
+    SimCamera::from_config(&cfg, seed)
 }
 
 /// The robot (tube set 1) at `q`.
@@ -34,13 +34,13 @@ pub fn robot(q: &[f64]) -> Backbone {
 }
 
 /// Decoded noisy JPEG frame `index` of `scene`.
-pub fn frame(cam: &Camera, scene: &Scene, index: u64) -> RgbImage {
+pub fn frame(cam: &SimCamera, scene: &Scene, index: u64) -> RgbImage {
     let jpeg = cam.render_jpeg(scene, index).unwrap();
     RgbImage::decode("frame", &jpeg).unwrap()
 }
 
 /// The median of `n` JPEG frames without the robot (as a session's background phase).
-pub fn background(cam: &Camera, n: u64) -> Background {
+pub fn background(cam: &SimCamera, n: u64) -> Background {
     let frames: Vec<RgbImage> = (0..n)
         .map(|k| frame(cam, &Scene::NotInserted, 1000 + k))
         .collect();
@@ -49,7 +49,7 @@ pub fn background(cam: &Camera, n: u64) -> Background {
 }
 
 /// The base hint the calibration gives: the insertion point and the image direction of +z.
-pub fn base_hint(cam: &Camera) -> BaseHint {
+pub fn base_hint(cam: &SimCamera) -> BaseHint {
     let (x, y) = cam.model.project_mm(&Vector3::zeros()).unwrap();
     let (x1, y1) = cam.model.project_mm(&Vector3::new(0.0, 0.0, 1.0)).unwrap();
     BaseHint::Pixel {
@@ -60,7 +60,7 @@ pub fn base_hint(cam: &Camera) -> BaseHint {
 }
 
 /// The true centerline (px, base first).
-pub fn truth(cam: &Camera, backbone: &Backbone) -> Vec<[f64; 2]> {
+pub fn truth(cam: &SimCamera, backbone: &Backbone) -> Vec<[f64; 2]> {
     cam.model
         .project_backbone(backbone)
         .into_iter()

@@ -60,7 +60,7 @@ impl ErrorFigure<'_> {
                     .color(&PHASE_COLOR)
                     .pos(Pos::new(HPos::Center, VPos::Top));
                 txt(chart.draw_series(std::iter::once(
-                    EmptyElement::at((mid, top)) + Text::new(phase.phase.clone(), (0, 8), style),
+                    EmptyElement::at((mid, top)) + Text::new(phase.phase.name(), (0, 8), style),
                 )))?;
             }
         }
@@ -130,8 +130,8 @@ impl Figure for ErrorFigure<'_> {
     }
 }
 
-/// The pixel shape error over time: one panel per camera (stacked, in the model's order), one
-/// line with markers per run in its controller's colour, split where a frame has no error
+/// The pixel shape error over time: one panel per camera (stacked, in the plot data's order),
+/// one line with markers per run in its controller's colour, split where a frame has no error
 /// (not segmented); the phases' boundaries dashed with their names. Written as
 /// `<dir>/<stem>.png` and `.svg`.
 pub fn plot_error_over_time(dir: &Path, stem: &str, data: &TargetData) -> Result<()> {

@@ -4,9 +4,9 @@
 //! over time ([`plot_error_over_time`]) and the commanded tip positions with the desired
 //! shapes in 3D (the paper's Fig. 8, [`plot_commands_3d`]).
 //!
-//! Controllers keep their colours everywhere (QP shape teal, QP tip orange, DLS purple);
-//! targets get colours of their own. Missing data gives a panel saying "no data"; non-finite
-//! values are left out (a line is split where one was).
+//! Controllers keep their colours and names everywhere (`ControllerKind`: QP Shape teal, QP Tip
+//! orange, DLS Tip purple); targets get colours of their own. Missing data gives a panel saying
+//! "no data"; non-finite values are left out (a line is split where one was).
 
 use std::path::Path;
 
@@ -23,10 +23,15 @@ use ctr_figures::style::{
     controller_marker, fade, font, ordered_controllers,
 };
 use ctr_figures::{DrawResult, Figure, FigureError, Symbol, txt};
+use ctr_robot::ControllerKind;
 
-use super::model::{CameraData, FrameSample, RunSeries, TargetData};
-use super::output::display_name as controller_name;
+use super::plot_data::{CameraData, FrameSample, RunSeries, TargetData};
 use crate::error::{AnalyzeError, Result};
+
+/// The name a figure shows for a controller key.
+fn controller_name(controller: &str) -> &str {
+    ControllerKind::display_name_of(controller)
+}
 
 /// Draws `figure` into `<dir>/<stem>.png` and `.svg`, failures naming the file.
 fn render(dir: &Path, stem: &str, size_px: (u32, u32), figure: &impl Figure) -> Result<()> {
@@ -34,21 +39,21 @@ fn render(dir: &Path, stem: &str, size_px: (u32, u32), figure: &impl Figure) -> 
         .map_err(|FigureError { path, reason }| AnalyzeError::Output { path, reason })
 }
 
-/// Consecutive runs of the `Some` items: a `None` (a missing or non-finite value) splits.
+/// The stretches of consecutive `Some` items: a `None` (a missing or non-finite value) splits.
 fn split_at_gaps<P>(items: impl IntoIterator<Item = Option<P>>) -> Vec<Vec<P>> {
-    let mut runs = Vec::new();
+    let mut stretches = Vec::new();
     let mut current = Vec::new();
     for item in items {
         match item {
             Some(p) => current.push(p),
-            None if !current.is_empty() => runs.push(std::mem::take(&mut current)),
+            None if !current.is_empty() => stretches.push(std::mem::take(&mut current)),
             None => {}
         }
     }
     if !current.is_empty() {
-        runs.push(current);
+        stretches.push(current);
     }
-    runs
+    stretches
 }
 
 /// A pixel point as plotted: y negated, so that it grows downwards as in the image.
@@ -120,20 +125,21 @@ mod tests {
     use super::commands::short;
     use super::shapes::{SHAPE_INSTANTS, equal_aspect, frames_at, has_centerline, shape_instants};
     use super::*;
-    use crate::report::model::PhaseSpan;
+    use crate::report::plot_data::PhaseSpan;
+    use ctr_formats::events::Phase;
 
-    /// A target as two cameras see it under QP shape and DLS, `frames` frames over 0-9.5 s
+    /// A target as two cameras see it under QP Shape and DLS Tip, `frames` frames over 0-9.5 s
     /// (navigation to 4.5 s): the robot enters at (60, 180) px and grows to the right, bending;
     /// the desired curve within a few px; frame 3 not segmented.
     fn synthetic_target(frames: usize) -> TargetData {
         let phases = vec![
             PhaseSpan {
-                phase: "navigation".to_owned(),
+                phase: Phase::Navigation,
                 start_s: 0.0,
                 end_s: 4.5,
             },
             PhaseSpan {
-                phase: "manipulation".to_owned(),
+                phase: Phase::Manipulation,
                 start_s: 4.5,
                 end_s: 9.5,
             },
@@ -147,9 +153,9 @@ mod tests {
                 .map(|i| {
                     let t = 9.5 * i as f64 / (frames.max(2) - 1) as f64;
                     let phase = if t < 4.5 {
-                        "navigation"
+                        Phase::Navigation
                     } else {
-                        "manipulation"
+                        Phase::Manipulation
                     };
                     let length = 300.0 + 150.0 * (t / 4.5).min(1.0);
                     let bend = if camera == 0 {
@@ -177,7 +183,7 @@ mod tests {
                     let segmented = i != 3;
                     FrameSample {
                         time_s: t,
-                        phase: phase.to_owned(),
+                        phase,
                         error_px: segmented.then_some(error),
                         centerline_px: if segmented { centerline } else { Vec::new() },
                         desired_px: desired,
@@ -338,8 +344,8 @@ mod tests {
 
     #[test]
     fn helpers_split_select_and_scale() {
-        let runs = split_at_gaps([Some(1), None, None, Some(2), Some(3), None]);
-        assert_eq!(runs, vec![vec![1], vec![2, 3]]);
+        let stretches = split_at_gaps([Some(1), None, None, Some(2), Some(3), None]);
+        assert_eq!(stretches, vec![vec![1], vec![2, 3]]);
         let target = synthetic_target(20);
         let instants = shape_instants(&target);
         assert_eq!(instants.len(), SHAPE_INSTANTS);

@@ -262,13 +262,13 @@ fn shapes_size(data: &TargetData, columns: usize) -> (u32, u32) {
     (width, TITLE_STRIP_PX + LEGEND_STRIP_PX + rows * row)
 }
 
-/// The paper's Fig. 9: the robot's shape over time in each camera (one row each, in the
-/// model's order) under each controller (one column each, QP shape first, DLS last), in image
-/// pixels (y down, one scale on both axes; a camera with several runs of a controller shows
-/// the first). Six instants evenly spaced over the measured
-/// phases are drawn, each the frame nearest to it with a centerline, light (early) to full
-/// colour (late); the desired curve at the same instants is dashed; the last instant's time
-/// is written at the tip. Written as `<dir>/<stem>.png` and `.svg`.
+/// The paper's Fig. 9: the robot's shape over time in each camera (one row each, in the plot
+/// data's order) under each controller (one column each, QP Shape first, DLS Tip last), in
+/// image pixels (y down, one scale on both axes; a camera with several runs of a controller
+/// shows the first). Six instants evenly spaced over the measured phases are drawn, each the
+/// frame nearest to it with a centerline, light (early) to full colour (late); the desired
+/// curve at the same instants is dashed; the last instant's time is written at the tip.
+/// Written as `<dir>/<stem>.png` and `.svg`.
 pub fn plot_shapes(dir: &Path, stem: &str, data: &TargetData) -> Result<()> {
     let controllers = target_controllers(data);
     let figure = ShapesFigure {

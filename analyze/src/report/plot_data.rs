@@ -1,12 +1,14 @@
-//! What the report knows about each target once every run is analysed: the data behind the
-//! tables and the plots ([`TargetData`]). Pixel coordinates follow the project's convention
+//! The data behind the report's plots, per target ([`TargetData`]): the commanded tip positions
+//! and desired shape, the measured phases' spans, and per camera and run the frames' errors,
+//! centerlines and projected desired shapes. Pixel coordinates follow the project's convention
 //! (x right, y down, origin top-left, pixel centres at integers); times are seconds since the
-//! target's `navigation_start` event; positions in the robot frame are in mm.
+//! target's `navigation_start` event; positions in the robot frame are in mm. (The phases
+//! measured are [`Phase::MEASURED`].)
 
+use ctr_formats::events::Phase;
 use serde::Serialize;
 
-/// The phases of a session that the report measures, in order.
-pub const PHASES: [&str; 2] = ["navigation", "manipulation"];
+use super::serialize_phase;
 
 /// One target: the runs of its commands, per camera.
 #[derive(Clone, Debug, Serialize)]
@@ -29,8 +31,9 @@ pub struct TargetData {
 /// A phase's time span.
 #[derive(Clone, Debug, Serialize)]
 pub struct PhaseSpan {
-    /// `navigation` or `manipulation`.
-    pub phase: String,
+    /// [`Phase::Navigation`] or [`Phase::Manipulation`] (serialized by name).
+    #[serde(serialize_with = "serialize_phase")]
+    pub phase: Phase,
     /// Start (s since `navigation_start`).
     pub start_s: f64,
     /// End (s since `navigation_start`).
@@ -49,7 +52,7 @@ pub struct CameraData {
     /// Whether this is the camera the report uses for the target (the plane showing the
     /// motion).
     pub chosen: bool,
-    /// The runs seen by this camera, QP shape first, then QP tip, then DLS, then others.
+    /// The runs seen by this camera, QP Shape first, then QP Tip, then DLS Tip, then others.
     pub runs: Vec<RunSeries>,
 }
 
@@ -69,8 +72,9 @@ pub struct RunSeries {
 pub struct FrameSample {
     /// Time (s since `navigation_start`).
     pub time_s: f64,
-    /// The phase it belongs to.
-    pub phase: String,
+    /// The phase it belongs to (serialized by name).
+    #[serde(serialize_with = "serialize_phase")]
+    pub phase: Phase,
     /// The pixel shape error (max distance from the centerline to the desired curve, px);
     /// `None` if the frame could not be segmented.
     pub error_px: Option<f64>,
