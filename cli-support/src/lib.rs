@@ -1,8 +1,9 @@
 //! `ctr-cli-support`: what the three binaries (`ctr-record`, `ctr-replay`, `ctr-analyze`) do
 //! the same way, so that each `main.rs` is three lines and each behaves like the others:
 //!
-//! - [`main`]: parse the arguments, run, print an error as one line `<bin>: error: <cause>:
-//!   <cause>` and exit 2;
+//! - [`main`]: parse the arguments, run, print an error as one line `<bin>: error: <error>:
+//!   <cause>: <cause>` (`{:#}`: every library error leaves its cause to `source()` rather
+//!   than printing it, so each cause shows once) and exit 2;
 //! - [`emit`] and [`outln!`]: text to stdout, where a closed pipe (`| head`) ends the output
 //!   quietly instead of failing; [`is_broken_pipe`] for the binaries' own writers;
 //! - [`progress_bar`]: a progress bar on stderr when it is a terminal, hidden otherwise.
@@ -31,7 +32,7 @@ macro_rules! outln {
 
 /// The body of a binary's `main`: parses `C` from the command line (clap prints usage errors
 /// and `--help` itself, exit 2 and 0), runs `run`, and on an error prints `<name>: error: ` and
-/// the error with every cause once (`{:#}`), exiting 2.
+/// the error with its causes (`{:#}`), exiting 2.
 pub fn main<C: clap::Parser>(
     name: &str,
     run: impl FnOnce(C) -> anyhow::Result<ExitCode>,
@@ -40,24 +41,10 @@ pub fn main<C: clap::Parser>(
     match run(args) {
         Ok(code) => code,
         Err(err) => {
-            eprintln!("{name}: error: {}", error_line(&err));
+            eprintln!("{name}: error: {err:#}");
             ExitCode::from(2)
         }
     }
-}
-
-/// An error and its causes as one line, `outer: cause: cause`, each cause once: `{:#}`, minus
-/// a cause whose text the line already holds (a library message that repeats its source).
-pub fn error_line(err: &anyhow::Error) -> String {
-    let mut line = err.to_string();
-    for cause in err.chain().skip(1) {
-        let text = cause.to_string();
-        if !line.contains(&text) {
-            line.push_str(": ");
-            line.push_str(&text);
-        }
-    }
-    line
 }
 
 /// Whether `err` is a closed pipe on the other end (the reader went away, e.g. `| head`).
@@ -101,13 +88,10 @@ mod tests {
 
     #[test]
     fn each_cause_is_printed_once() {
+        // What `main` prints: `{:#}`, which relies on no message repeating its source.
         let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
         let err = anyhow::Error::new(io).context("reading a.mcap");
-        assert_eq!(error_line(&err), "reading a.mcap: no such file");
-        // A message that already holds its cause does not print it twice.
-        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
-        let err = anyhow::Error::new(io).context("a.mcap: no such file");
-        assert_eq!(error_line(&err), "a.mcap: no such file");
+        assert_eq!(format!("{err:#}"), "reading a.mcap: no such file");
     }
 
     #[test]

@@ -1,13 +1,21 @@
-//! Helpers for the end-to-end tests: locating the workspace's binaries and running them.
+//! Helpers for the end-to-end tests: locating the workspace's binaries, running them, and the
+//! guard that keeps timing-sensitive tests from sharing the machine with the others.
 //!
-//! `cargo test --workspace` builds every binary of the workspace into the target directory
-//! before it runs any test (each stage crate has an integration test of its own binary), so the
-//! binaries are found next to the test executable's `deps/` folder.
+//! The binary-level tests of the whole workspace live in this crate's one test binary
+//! (`tests/main.rs`); the stage crates' own integration tests (`<crate>/tests/main.rs`) test
+//! their libraries. `cargo test --workspace` still builds every binary of the workspace into the
+//! target directory before it runs any test: cargo builds a package's binaries whenever one of
+//! its integration-test targets is selected, and each package with a binary keeps one (the
+//! `integration` target of `ctr-record`: `pipeline`; of `ctr-replay`: `bag`; of `ctr-analyze`:
+//! `report`, `segment`, `session`). So [`binary`] finds them next to the test executable's
+//! `deps/` folder. A package that lost its integration tests would leave its binary unbuilt
+//! (or stale); `cargo test -p ctr-tests` alone builds none of them.
 
 pub mod python;
 
 use std::path::PathBuf;
 use std::process::{Command, Output, Stdio};
+use std::sync::{PoisonError, RwLock, RwLockReadGuard, RwLockWriteGuard};
 
 /// The path of workspace binary `name` (e.g. `ctr-replay`).
 pub fn binary(name: &str) -> PathBuf {
@@ -20,7 +28,8 @@ pub fn binary(name: &str) -> PathBuf {
     let path = dir.join(format!("{name}{}", std::env::consts::EXE_SUFFIX));
     assert!(
         path.exists(),
-        "{} is not built: run the tests with `cargo test --workspace`, which builds every binary",
+        "{} is not built: run the tests with `cargo test --workspace`, which builds every binary \
+         (`cargo test -p ctr-tests` alone does not)",
         path.display()
     );
     path
@@ -70,4 +79,26 @@ fn binary_dir() -> PathBuf {
         .and_then(|d| d.parent())
         .expect("inside target/<profile>/deps")
         .to_path_buf()
+}
+
+/// The tests of this crate share one process and run concurrently on the test harness's
+/// threads. Most of them only need a fair share of the machine; a few are timing-sensitive
+/// (a `--realtime` recording signalled after a wall-clock delay, whose recovered file must reach
+/// to within about a second of the kill) and must not compete with a replay, a study or a report
+/// that keeps every core busy. Every test takes one guard of this lock for its whole run, once
+/// (taking it twice in one test can deadlock): [`shared_cpu`] normally, [`exclusive_cpu`] when
+/// timing-sensitive.
+static CPU: RwLock<()> = RwLock::new(());
+
+/// The guard of a test that may run beside the others (see [`exclusive_cpu`]); hold it for the
+/// whole test: `let _cpu = ctr_tests::shared_cpu();`.
+pub fn shared_cpu() -> RwLockReadGuard<'static, ()> {
+    // A test that failed while holding the lock poisons it; the lock guards no data.
+    CPU.read().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// The guard of a timing-sensitive test: it waits until the running tests that hold
+/// [`shared_cpu`] have finished, and no other test starts until it is dropped.
+pub fn exclusive_cpu() -> RwLockWriteGuard<'static, ()> {
+    CPU.write().unwrap_or_else(PoisonError::into_inner)
 }

@@ -4,8 +4,10 @@
 //! [`reference_python`] finds an interpreter that has the pinned packages of
 //! `tests/py/requirements.txt`: `$CTR_PYTHON` when it is set, otherwise the venv
 //! `<target dir>/pyref-venv`, which it creates (`python3 -m venv` + `pip install -r`) when it is
-//! missing, broken or built from other requirements. Test threads share one answer per process
-//! and test processes take a lock directory beside the venv while one of them builds it.
+//! missing, broken or built from other requirements. All of the crate's tests run as threads of
+//! one test binary: they share one answer per process (the first caller builds the venv, the
+//! others wait for it), and test processes (e.g. two `cargo test` runs at once) take a lock
+//! directory beside the venv while one of them builds it.
 //!
 //! [`assert_readers_decode_all`] is the one call an end-to-end test needs on an MCAP file it
 //! made: it panics, printing the readers' report, unless every reader read every message.
@@ -36,7 +38,8 @@ pub fn py_dir() -> PathBuf {
 /// The Python interpreter with the reference readers installed (see the module docs).
 ///
 /// The first call in a process does the work (a few seconds when the venv is up to date, about
-/// half a minute when it has to be made); later calls return the same answer.
+/// half a minute when it has to be made); calls from other threads meanwhile wait for it, and
+/// later calls return the same answer, so the venv is never built twice at once.
 pub fn reference_python() -> Result<PathBuf, String> {
     static PYTHON: OnceLock<Result<PathBuf, String>> = OnceLock::new();
     PYTHON.get_or_init(find_or_make_python).clone()

@@ -3,7 +3,6 @@
 //! phase, one table row per controller and waypoint, the replay files open in the reference
 //! readers, the input is not touched); a truncated copy replays what is readable with a
 //! warning; a bag without tip commands and a bag without a tube set give clear errors.
-#![allow(clippy::unwrap_used)]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -79,6 +78,7 @@ fn keys(v: &Value) -> Vec<String> {
 
 #[test]
 fn a_session_replays_through_qp_shape_and_dls_with_rendered_frames() {
+    let _cpu = ctr_tests::shared_cpu();
     let input = session();
     let before = std::fs::read(input).unwrap();
     let out = scratch_dir("bag_render");
@@ -187,6 +187,7 @@ fn a_session_replays_through_qp_shape_and_dls_with_rendered_frames() {
 
 #[test]
 fn a_truncated_session_replays_what_is_readable_with_a_warning() {
+    let _cpu = ctr_tests::shared_cpu();
     let input = session();
     let dir = scratch_dir("bag_truncated");
     let full = std::fs::read(input).unwrap();
@@ -229,6 +230,7 @@ fn rewrite(input: &Path, output: &Path, drop: &[&str], metadata: bool) {
 
 #[test]
 fn bags_without_tip_commands_or_tube_set_give_clear_errors() {
+    let _cpu = ctr_tests::shared_cpu();
     let input = session();
     let dir = scratch_dir("bag_errors");
     let images = topics::CAMERAS.map(topics::camera_image_topic);

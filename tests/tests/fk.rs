@@ -1,7 +1,5 @@
 //! End-to-end tests of `ctr-replay fk`: output schema, values, per-row errors, exit codes.
 
-#![allow(clippy::unwrap_used)] // Tests fail loudly on purpose.
-
 use ctr_tests::{run, scratch_dir, stderr, stdout};
 use serde_json::Value;
 
@@ -13,6 +11,7 @@ fn json_lines(text: &str) -> Vec<Value> {
 
 #[test]
 fn planar_configuration_gives_the_reference_tip() {
+    let _cpu = ctr_tests::shared_cpu();
     let o = run(
         "ctr-replay",
         &["fk", "--tube-set", "1"],
@@ -51,6 +50,7 @@ fn planar_configuration_gives_the_reference_tip() {
 
 #[test]
 fn bad_rows_are_reported_and_the_rest_go_on() {
+    let _cpu = ctr_tests::shared_cpu();
     let csv = "l1,l2,l3,a1,a2,a3\n60.3,45.2,30.7,0.9,-1.7,2.3\n200,1,0,0,0,0\n1,2,three,0,0,0\n70,60,35,1,2,3\n";
     let o = run(
         "ctr-replay",
@@ -77,6 +77,7 @@ fn bad_rows_are_reported_and_the_rest_go_on() {
 
 #[test]
 fn joints_from_a_file_and_a_tube_set_file() {
+    let _cpu = ctr_tests::shared_cpu();
     let dir = scratch_dir("fk_files");
     let joints = dir.join("q.csv");
     std::fs::write(&joints, "a1,a2,a3,l1,l2,l3\n0,0,0,45,35,25\n").unwrap();
@@ -105,6 +106,7 @@ fn ctr_robot_toml() -> &'static str {
 
 #[test]
 fn unreadable_inputs_are_clear_errors() {
+    let _cpu = ctr_tests::shared_cpu();
     let o = run(
         "ctr-replay",
         &["fk", "--tube-set", "1", "--joints", "/no/such/file.csv"],
@@ -159,6 +161,7 @@ fn unreadable_inputs_are_clear_errors() {
 
 #[test]
 fn binaries_answer_help_and_version() {
+    let _cpu = ctr_tests::shared_cpu();
     for name in ["ctr-record", "ctr-replay", "ctr-analyze"] {
         let o = run(name, &["--help"], "");
         assert!(o.status.success(), "{name} --help");

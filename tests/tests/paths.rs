@@ -1,12 +1,11 @@
 //! End-to-end test of `ctr-replay paths`: a tiny study writes every output, the summary has
 //! Table II's keys, and bad arguments are refused with a clear message.
 
-#![allow(clippy::unwrap_used)] // Tests fail loudly on purpose.
-
 use ctr_tests::{run, scratch_dir, stderr};
 
 #[test]
 fn a_small_study_writes_tables_summary_and_figures() {
+    let _cpu = ctr_tests::shared_cpu();
     let out = scratch_dir("paths_small");
     let o = run(
         "ctr-replay",
@@ -96,6 +95,7 @@ fn a_small_study_writes_tables_summary_and_figures() {
 
 #[test]
 fn bad_study_arguments_are_refused() {
+    let _cpu = ctr_tests::shared_cpu();
     let out = scratch_dir("paths_bad");
     let o = run(
         "ctr-replay",

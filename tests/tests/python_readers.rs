@@ -2,8 +2,6 @@
 //! custom types that carry constants) is read in full by `mcap`, `mcap-ros2-support` and
 //! `rosbags`, and a damaged file is reported, not passed.
 
-#![allow(clippy::unwrap_used)] // Tests fail loudly on purpose.
-
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -25,6 +23,7 @@ fn sample_mcap(test: &str) -> PathBuf {
 
 #[test]
 fn every_reader_reads_every_message_of_a_ros2_mcap() {
+    let _cpu = ctr_tests::shared_cpu();
     let file = sample_mcap("python_readers_sample");
     let report = assert_readers_decode_all(&file);
 
@@ -73,6 +72,7 @@ fn every_reader_reads_every_message_of_a_ros2_mcap() {
 
 #[test]
 fn a_truncated_file_is_reported_by_the_readers() {
+    let _cpu = ctr_tests::shared_cpu();
     let file = sample_mcap("python_readers_truncated");
     let bytes = std::fs::read(&file).unwrap();
     let cut = file.with_file_name("truncated.mcap");

@@ -2,7 +2,6 @@
 //! (Python `mcap` with CRC validation, `mcap-ros2-support`, `rosbags`), a `--realtime`
 //! recording killed with SIGKILL is recovered with every message older than about a second,
 //! and SIGINT finishes the file cleanly.
-#![allow(clippy::unwrap_used)]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -89,6 +88,7 @@ fn assert_reference_readers_agree(path: &Path) {
 
 #[test]
 fn a_simulated_session_opens_in_the_reference_readers() {
+    let _cpu = ctr_tests::shared_cpu();
     let dir = scratch_dir("record_sim");
     let out = dir.join("target1.mcap");
     let o = Command::new(binary("ctr-record"))
@@ -147,6 +147,8 @@ fn a_simulated_session_opens_in_the_reference_readers() {
 
 #[test]
 fn a_killed_realtime_recording_is_recovered_up_to_about_the_last_second() {
+    // Timing-sensitive: a realtime recording signalled after a wall-clock delay.
+    let _cpu = ctr_tests::exclusive_cpu();
     let dir = scratch_dir("record_kill");
     let out = dir.join("killed.mcap");
     let recovered = dir.join("recovered.mcap");
@@ -201,6 +203,8 @@ fn a_killed_realtime_recording_is_recovered_up_to_about_the_last_second() {
 
 #[test]
 fn sigint_finishes_a_realtime_recording_cleanly() {
+    // Timing-sensitive: a realtime recording signalled after a wall-clock delay.
+    let _cpu = ctr_tests::exclusive_cpu();
     let dir = scratch_dir("record_sigint");
     let out = dir.join("interrupted.mcap");
     let child = spawn_realtime("target2.toml", &out);

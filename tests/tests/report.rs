@@ -4,7 +4,6 @@
 //! work from the sessions' calibration phases; a recorded session alone is reported with a
 //! note that the DLS run is missing; an input that is not a run is named with exit status 2;
 //! and the bundled replays open in the reference readers.
-#![allow(clippy::unwrap_used)]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -50,6 +49,7 @@ fn csv_rows(path: &Path) -> Vec<std::collections::BTreeMap<String, String>> {
 
 #[test]
 fn the_main_job_reports_the_bundled_runs() {
+    let _cpu = ctr_tests::shared_cpu();
     let out = scratch_dir("report-main");
     let o = report(&[
         sample_logs().to_str().unwrap(),
@@ -125,6 +125,7 @@ fn the_main_job_reports_the_bundled_runs() {
 
 #[test]
 fn estimated_calibrations_and_a_missing_controller_are_reported() {
+    let _cpu = ctr_tests::shared_cpu();
     let logs = sample_logs();
     let out = scratch_dir("report-estimated");
     let o = report(&[
@@ -165,6 +166,7 @@ fn estimated_calibrations_and_a_missing_controller_are_reported() {
 
 #[test]
 fn an_input_that_is_not_a_run_is_named() {
+    let _cpu = ctr_tests::shared_cpu();
     let dir = scratch_dir("report-bad");
     let bad = dir.join("notes.mcap");
     std::fs::write(&bad, "not mcap").unwrap();
@@ -203,6 +205,7 @@ fn an_input_that_is_not_a_run_is_named() {
 
 #[test]
 fn the_bundled_replays_open_in_the_reference_readers() {
+    let _cpu = ctr_tests::shared_cpu();
     for f in ["target1.dls.mcap", "target2.dls.mcap"] {
         python::assert_readers_decode_all(&sample_logs().join(f));
     }

@@ -1,0 +1,21 @@
+//! End-to-end tests of the toolchain's binaries, in one test binary: every test that runs
+//! `ctr-record`, `ctr-replay` or `ctr-analyze` lives here. `record` (a simulated session in the
+//! reference readers, realtime recordings killed and interrupted) and `record_cli` (subcommands,
+//! bad inputs); `fk`, `paths`, `bag` and `replay_cli` for `ctr-replay`; `analyze_cli` (`segment`
+//! and `calibrate`) and `report` for `ctr-analyze`; `python_readers` checks the reference-reader
+//! harness itself.
+//!
+//! The tests share this process and run concurrently: each holds a guard of
+//! [`ctr_tests::shared_cpu`], or [`ctr_tests::exclusive_cpu`] when it is timing-sensitive.
+//! Scratch directories (`ctr_tests::scratch_dir`) must have names unique across the modules.
+#![allow(clippy::unwrap_used)] // Tests fail loudly on purpose.
+
+mod analyze_cli;
+mod bag;
+mod fk;
+mod paths;
+mod python_readers;
+mod record;
+mod record_cli;
+mod replay_cli;
+mod report;
