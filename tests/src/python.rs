@@ -237,11 +237,7 @@ fn venv_python(venv: &Path) -> PathBuf {
 /// The stamp the venv must carry: a hash of the requirements file.
 fn wanted_stamp(requirements: &[u8]) -> String {
     // FNV-1a 64: stable across Rust versions, unlike `DefaultHasher`.
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in requirements {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
+    let h = ctr_rng::fnv1a64(requirements);
     format!("requirements.txt fnv1a64 {h:016x}\n")
 }
 
