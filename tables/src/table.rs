@@ -67,13 +67,11 @@ impl Table {
 
     /// Adds a number column (non-finite values become missing).
     #[must_use]
-    pub fn f64(mut self, name: &str, values: impl IntoIterator<Item = Option<f64>>) -> Self {
-        let v = values
-            .into_iter()
-            .map(|x| x.filter(|x| x.is_finite()))
-            .collect();
-        self.columns.push((name.into(), Values::F64(v)));
-        self
+    pub fn f64(self, name: &str, values: impl IntoIterator<Item = Option<f64>>) -> Self {
+        self.f64_exact(
+            name,
+            values.into_iter().map(|x| x.filter(|x| x.is_finite())),
+        )
     }
 
     /// Adds a number column shown with `decimals` decimals in Markdown.
