@@ -1,6 +1,6 @@
 //! The summary statistics the study's Table II and the bag replay's `summary.json` report, as
-//! the records written to JSON: [`MeanStd`], [`Mean`], [`MeanMedian`] and [`MaxMean`], each
-//! computed with `ctr_tables::stats` (NaN, `null` in JSON, for no values).
+//! the records written to JSON: [`MeanStd`], [`MeanStdSem`], [`Mean`], [`MeanMedian`] and
+//! [`MaxMean`], each computed with `ctr_tables::stats` (NaN, `null` in JSON, for no values).
 
 use serde::{Deserialize, Serialize};
 
@@ -18,6 +18,30 @@ impl MeanStd {
     pub fn of(values: &[f64]) -> Self {
         let (mean, std) = ctr_tables::stats::mean_std(values);
         Self { mean, std }
+    }
+}
+
+/// Mean, standard deviation (population) and standard error of the mean (sample standard
+/// deviation over `√n`; NaN, `null` in JSON, for fewer than two values).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MeanStdSem {
+    /// Mean.
+    pub mean: f64,
+    /// Standard deviation.
+    pub std: f64,
+    /// Standard error of the mean.
+    pub sem: f64,
+}
+
+impl MeanStdSem {
+    /// The mean, population standard deviation and standard error of `values`.
+    pub fn of(values: &[f64]) -> Self {
+        let (mean, std) = ctr_tables::stats::mean_std(values);
+        Self {
+            mean,
+            std,
+            sem: ctr_tables::stats::standard_error(values),
+        }
     }
 }
 
@@ -89,6 +113,10 @@ mod tests {
                 std: 1.0
             }
         );
+        let m = MeanStdSem::of(&[1.0, 3.0]);
+        assert_eq!((m.mean, m.std), (2.0, 1.0));
+        assert!((m.sem - 1.0).abs() < 1e-15);
+        assert!(MeanStdSem::of(&[2.0]).sem.is_nan());
         assert_eq!(Mean::of(&[1.0, 2.0]).mean, Some(1.5));
         assert_eq!(Mean::of(&[]).mean, None);
         let m = MeanMedian::of(&[4.0, 1.0, 2.0]);

@@ -75,7 +75,9 @@ fn run(
         r.max_tip_mm = r.max_tip_mm.max(s.tip_error_mm);
         r.max_shape_mm = r.max_shape_mm.max(s.shape_error_mm);
         r.fallbacks += s.fallback as usize;
-        assert_eq!(s.backbone_mm.len(), s.q[0].ceil() as usize);
+        // The base and then every (at most) 1 mm to the tip.
+        assert_eq!(s.backbone_mm.len(), s.q[0].ceil() as usize + 1);
+        assert!(s.backbone_mm[0].norm() < 1e-12);
     }
     r
 }
@@ -155,6 +157,48 @@ fn a_tiny_threshold_makes_every_step_a_fallback_equal_to_dls() {
         assert!(a.fallback && a.used == ControllerKind::Dls);
         assert!(a.qp_status.is_some() && b.qp_status.is_none());
         assert!(a.q.iter().zip(&b.q).all(|(x, y)| (x - y).abs() < 1e-12));
+    }
+}
+
+/// The evaluation metric is the mean distance over the backbone every (at most) 1 mm from the
+/// base, the base included (conventions.md): recomputed here from the reported backbone, whose
+/// first point is the base, and the desired shape.
+#[test]
+fn the_shape_metric_averages_from_the_base() {
+    use ctr_robot::control::shape_points::evaluation_arclengths;
+    let (model, limits) = setup("1");
+    let mut c = ShapeControl::new(
+        &model,
+        limits,
+        ControllerKind::Dls,
+        ControllerSettings::paper("1", 3),
+        &Q_INIT,
+    )
+    .unwrap();
+    let path = curved_path(
+        &model,
+        Vector3::new(3.0, 2.0, 25.0),
+        Vector3::new(5.0, 4.0, 35.0),
+    );
+    for w in &path[..8] {
+        let r = c.step(*w).unwrap();
+        let s = evaluation_arclengths(r.q[0], 1.0);
+        assert_eq!(s[0], 0.0);
+        assert_eq!(s.len(), r.backbone_mm.len());
+        let d = c.desired();
+        let distances: Vec<f64> = r
+            .backbone_mm
+            .iter()
+            .zip(&s)
+            .map(|(p, &si)| (p - d.point_at(si)).norm())
+            .collect();
+        assert!(distances[0] < 1e-12);
+        let with_base = distances.iter().sum::<f64>() / distances.len() as f64;
+        let without = distances[1..].iter().sum::<f64>() / (distances.len() - 1) as f64;
+        assert!((r.shape_error_mm - with_base).abs() < 1e-12, "{r:?}");
+        if without > 0.0 {
+            assert!(r.shape_error_mm < without);
+        }
     }
 }
 

@@ -5,6 +5,7 @@
 mod bag;
 mod fk;
 mod paths;
+mod workspace;
 
 use std::process::ExitCode;
 
@@ -43,6 +44,12 @@ enum Command {
     /// events and calibration, with --render camera frames), steps.parquet, steps.csv and
     /// summary.json (per controller and phase) into --out.
     Bag(bag::BagArgs),
+    /// The tip workspace the study's paths are drawn from (joint samples uniform over the
+    /// admissible set, the least and greatest tip radius per z bin) at several sample counts,
+    /// and how far its bounds still move between them: workspace.parquet, workspace.csv,
+    /// convergence.md, convergence.json and workspace.png / .svg in --out. The workspaces are
+    /// cached as the study's are.
+    Workspace(workspace::WorkspaceArgs),
 }
 
 /// Run the parsed command line.
@@ -51,6 +58,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Fk(args) => fk::run(&args),
         Command::Paths(args) => paths::run(&args),
         Command::Bag(args) => bag::run(&args),
+        Command::Workspace(args) => workspace::run(&args),
     }
 }
 
@@ -90,12 +98,17 @@ mod tests {
                 "paths",
             ),
             (&["ctr-replay", "bag", "in.mcap", "--out", "o"], "bag"),
+            (
+                &["ctr-replay", "workspace", "--tube-set", "2", "--out", "o"],
+                "workspace",
+            ),
         ] {
             let cli = Cli::try_parse_from(args).unwrap();
             let parsed = match cli.command {
                 Command::Fk(_) => "fk",
                 Command::Paths(_) => "paths",
                 Command::Bag(_) => "bag",
+                Command::Workspace(_) => "workspace",
             };
             assert_eq!(parsed, name);
         }

@@ -56,6 +56,10 @@ pub struct PathsArgs {
     /// Joint-space samples for the workspace bounds.
     #[arg(long, default_value_t = WorkspaceSettings::default().samples, value_name = "N")]
     workspace_samples: usize,
+    /// Evaluations of the local search that pushes each workspace bin's bounds out to the
+    /// reachable ones (per start, bin and bound); 0 keeps the plain sampled bounds.
+    #[arg(long, default_value_t = WorkspaceSettings::default().refine_steps, value_name = "N")]
+    workspace_refine_steps: u32,
     /// Folder for the cached workspace (default: $XDG_CACHE_HOME/ctr-toolchain).
     #[arg(long, value_name = "DIR", conflicts_with = "no_cache")]
     cache_dir: Option<PathBuf>,
@@ -150,6 +154,7 @@ impl TryFrom<&PathsArgs> for StudyConfig {
         }
         let workspace = WorkspaceSettings {
             samples: args.workspace_samples,
+            refine_steps: args.workspace_refine_steps,
             ..WorkspaceSettings::default()
         };
         workspace.validate().map_err(|e| {
@@ -213,16 +218,23 @@ pub fn run(args: &PathsArgs) -> anyhow::Result<ExitCode> {
         args.out.display()
     );
     for (key, s) in &summaries {
+        let r = &s.shape_reduction_pct;
+        let reduction = match (r.mean, r.sem) {
+            (Some(m), Some(se)) => format!("{m:.1} ± {se:.1} % (SE)"),
+            (Some(m), None) => format!("{m:.1} %"),
+            _ => "-".into(),
+        };
+        let blocks = match (r.block_min, r.block_max) {
+            (Some(lo), Some(hi)) => format!(", per {} paths {lo:.1}..{hi:.1} %", r.block_paths),
+            _ => String::new(),
+        };
         eprintln!(
-            "  {key:>12}: max tip {:.2} ± {:.2} mm, max shape {:.2} ± {:.2} mm, reduction {}, fallbacks {:.2} %",
+            "  {key:>12}: max tip {:.2} ± {:.2} mm, max shape {:.2} ± {:.2} mm, reduction {reduction}{blocks}, fallbacks {:.2} %",
             s.max_tip_error_mm.mean,
             s.max_tip_error_mm.std,
             s.max_shape_error_mm.mean,
             s.max_shape_error_mm.std,
-            s.shape_reduction_pct
-                .mean
-                .map_or("-".into(), |r| format!("{r:.1} %")),
-            s.fallback_pct
+            s.fallback_pct.mean
         );
     }
     Ok(ExitCode::SUCCESS)

@@ -378,8 +378,11 @@ mod tests {
         slot.get_or_init(|| {
             let tube_set = TubeSet::builtin(name).unwrap();
             let limits = JointLimits::new(&tube_set);
+            // Enough uniform samples that the bins around the tip at q_init (z ≈ 15 mm, where
+            // few admissible configurations reach) hold tips; a short refinement.
             let settings = WorkspaceSettings {
-                samples: 5_000,
+                samples: 50_000,
+                refine_steps: 60,
                 ..WorkspaceSettings::default()
             };
             let workspace = Workspace::compute(&tube_set, &limits, &settings).unwrap();

@@ -40,7 +40,7 @@ pub fn run_and_write(
         "controllers": config.variants.iter().map(|v| v.key.as_str()).collect::<Vec<_>>(),
         "shape_points": config.variants.iter().map(|v| (v.key.clone(), serde_json::to_value(v.settings.qp.shape_points).unwrap_or_default())).collect::<BTreeMap<_, _>>(),
         "q_init": config.paths.q_init,
-        "workspace": { "z_min_mm": ws.z_min_mm, "z_max_mm": ws.z_max_mm, "max_outer_mm": ws.max_outer_mm(), "samples": ws.samples },
+        "workspace": { "z_min_mm": ws.z_min_mm, "z_max_mm": ws.z_max_mm, "max_outer_mm": ws.max_outer_mm(), "samples": ws.settings.samples, "tips": ws.samples, "refine_steps": ws.settings.refine_steps, "bin_mm": ws.bin_mm, "fingerprint": format!("{:016x}", ws.fingerprint) },
         "waypoints": result.paths.iter().filter(|p| p.controller == config.variants[0].key).map(|p| u64::from(p.waypoints)).sum::<u64>(),
         "software": concat!("ctr-replay ", env!("CARGO_PKG_VERSION")),
         "command": command_line,
@@ -116,7 +116,7 @@ fn m_sweep_table(
             x.max_tip_error_mm.std,
             x.max_shape_error_mm.mean,
             x.max_shape_error_mm.std,
-            x.fallback_pct,
+            x.fallback_pct.mean,
             x.time_per_waypoint_ms.mean,
             x.time_per_waypoint_ms.median
         );

@@ -10,26 +10,75 @@ use std::path::Path;
 use ctr_robot::ControllerKind;
 use ctr_tables::Table;
 
-use super::records::{ControllerSummary, Mean, MeanMedian, MeanStd, PathRecord, WaypointRecord};
+use super::records::{
+    ControllerSummary, MeanMedian, MeanStdSem, PathRecord, Reduction, WaypointRecord,
+};
 use crate::error::Result;
 use crate::files::{output_error, write_table, write_text};
 use crate::steps::{StepRecord, joint_columns, metric_columns, xyz_columns};
 
+/// Paths per block of the reduction's spread (the paper's studies have 100 paths).
+pub const BLOCK_PATHS: u32 = 100;
+
 /// Table II per controller key: one [`ControllerSummary`] for every controller that has path
 /// records.
 ///
-/// - `max_tip_error_mm`, `max_shape_error_mm`: mean and population std over the controller's
-///   paths of the per-path maxima;
-/// - `shape_reduction_pct`: mean over the paths where it is `Some` (`None` if there are none);
-/// - `fallback_pct`: mean over paths of each path's `fallback_pct`;
+/// - `paths`: the controller's path records;
+/// - `max_tip_error_mm`, `max_shape_error_mm`, `fallback_pct`: mean, population std and
+///   standard error over the controller's paths of the per-path values;
+/// - `shape_reduction_pct`: mean, std and standard error over the paths where it is `Some`
+///   (`None` if there are none), and the mean of each complete block of `block_paths` path
+///   indices (block `b` is `[b B, (b + 1) B)`, complete when the controller ran all of them),
+///   with the least and greatest block mean;
 /// - `time_per_waypoint_ms`: mean and median of `solve_time_ms` over all of the controller's
-///   waypoint records (NaN when there are none);
+///   waypoint records (NaN when there are none); `time_per_waypoint_sem_ms` the standard error
+///   of the per-path `mean_time_ms`;
 /// - `waypoints`: the number of the controller's waypoint records.
 ///
 /// Waypoint records of a controller without path records are ignored.
 pub fn summarize(
     paths: &[PathRecord],
     steps: &[WaypointRecord],
+) -> BTreeMap<String, ControllerSummary> {
+    summarize_in_blocks(paths, steps, BLOCK_PATHS)
+}
+
+/// The reduction of `records` over paths and over complete blocks of `block_paths` indices.
+fn reduction_of(records: &[&PathRecord], block_paths: u32) -> Reduction {
+    let values: Vec<f64> = records
+        .iter()
+        .filter_map(|r| r.shape_reduction_pct)
+        .collect();
+    let stats = MeanStdSem::of(&values);
+    let some = |x: f64| x.is_finite().then_some(x);
+    let mut blocks: BTreeMap<u32, (u32, Vec<f64>)> = BTreeMap::new();
+    for r in records {
+        let entry = blocks.entry(r.path / block_paths.max(1)).or_default();
+        entry.0 += 1;
+        entry.1.extend(r.shape_reduction_pct);
+    }
+    let block_means: Vec<f64> = blocks
+        .values()
+        .filter(|(count, values)| *count == block_paths && !values.is_empty())
+        .map(|(_, values)| ctr_tables::stats::mean(values))
+        .collect();
+    Reduction {
+        mean: some(stats.mean),
+        std: some(stats.std),
+        sem: some(stats.sem),
+        paths: values.len() as u32,
+        block_paths,
+        block_min: block_means.iter().copied().reduce(f64::min),
+        block_max: block_means.iter().copied().reduce(f64::max),
+        blocks: block_means,
+    }
+}
+
+/// [`summarize`] with blocks of `block_paths` paths.
+pub fn summarize_in_blocks(
+    paths: &[PathRecord],
+    steps: &[WaypointRecord],
+    block_paths: u32,
 ) -> BTreeMap<String, ControllerSummary> {
     let mut by_controller: BTreeMap<&str, Vec<&PathRecord>> = BTreeMap::new();
     for record in paths {
@@ -43,22 +92,21 @@ pub fn summarize(
         .map(|(controller, records)| {
             let tip: Vec<f64> = records.iter().map(|r| r.max_tip_error_mm).collect();
             let shape: Vec<f64> = records.iter().map(|r| r.max_shape_error_mm).collect();
-            let reductions: Vec<f64> = records
-                .iter()
-                .filter_map(|r| r.shape_reduction_pct)
-                .collect();
             let fallbacks: Vec<f64> = records.iter().map(|r| r.fallback_pct).collect();
+            let path_times: Vec<f64> = records.iter().map(|r| r.mean_time_ms).collect();
             let times: Vec<f64> = steps
                 .iter()
                 .filter(|s| s.controller == controller)
                 .map(|s| s.step.solve_time_ms)
                 .collect();
             let summary = ControllerSummary {
-                max_tip_error_mm: MeanStd::of(&tip),
-                max_shape_error_mm: MeanStd::of(&shape),
-                shape_reduction_pct: Mean::of(&reductions),
-                fallback_pct: ctr_tables::stats::mean(&fallbacks),
+                paths: records.len() as u32,
+                max_tip_error_mm: MeanStdSem::of(&tip),
+                max_shape_error_mm: MeanStdSem::of(&shape),
+                shape_reduction_pct: reduction_of(&records, block_paths),
+                fallback_pct: MeanStdSem::of(&fallbacks),
                 time_per_waypoint_ms: MeanMedian::of(&times),
+                time_per_waypoint_sem_ms: ctr_tables::stats::standard_error(&path_times),
                 waypoints: times.len() as u64,
             };
             (controller.to_owned(), summary)
@@ -153,6 +201,25 @@ fn fixed(value: f64, decimals: usize) -> String {
     }
 }
 
+/// `mean ± std (SE sem)`, with `decimals` decimals; the SE left out where it is not finite.
+fn with_spread(m: &MeanStdSem, decimals: usize) -> String {
+    let base = format!("{} ± {}", fixed(m.mean, decimals), fixed(m.std, decimals));
+    if m.sem.is_finite() {
+        format!("{base} (SE {})", fixed(m.sem, decimals))
+    } else {
+        base
+    }
+}
+
+/// `value (SE sem)`, the SE left out where it is not finite.
+fn with_sem(value: f64, sem: f64, decimals: usize) -> String {
+    if sem.is_finite() {
+        format!("{} (SE {})", fixed(value, decimals), fixed(sem, decimals))
+    } else {
+        fixed(value, decimals)
+    }
+}
+
 /// The Markdown form of Table II (see [`write_summary_md`]).
 pub fn summary_markdown(
     tube_set_label: &str,
@@ -164,9 +231,10 @@ pub fn summary_markdown(
         .map(|(key, summary)| (key.as_str(), summary))
         .collect();
     rows.sort_by_key(|(key, _)| (ControllerKind::order_of(key), *key));
+    let paths = rows.iter().map(|(_, s)| s.paths).max().unwrap_or(0);
     let mut md = String::new();
     md.push_str(&format!(
-        "## Maximum tip and shape errors, tube set {tube_set_label}\n\n"
+        "## Maximum tip and shape errors, tube set {tube_set_label} ({paths} paths)\n\n"
     ));
     md.push_str(
         "| Controller | Tube set | Mean Tip Error [mm] | Mean Shape Error [mm] \
@@ -174,33 +242,56 @@ pub fn summary_markdown(
     );
     md.push_str("|---|---|---:|---:|---:|---:|---:|\n");
     for (key, s) in &rows {
-        let reduction = s
-            .shape_reduction_pct
-            .mean
-            .map_or_else(|| "–".to_owned(), |r| fixed(r, 2));
+        let r = &s.shape_reduction_pct;
+        let reduction = r.mean.map_or_else(
+            || "–".to_owned(),
+            |m| with_sem(m, r.sem.unwrap_or(f64::NAN), 2),
+        );
         md.push_str(&format!(
-            "| {} | {} | {} ± {} | {} ± {} | {} | {} | {} / {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} / {} |\n",
             ControllerKind::display_name_of(key),
             tube_set_label,
-            fixed(s.max_tip_error_mm.mean, 2),
-            fixed(s.max_tip_error_mm.std, 2),
-            fixed(s.max_shape_error_mm.mean, 2),
-            fixed(s.max_shape_error_mm.std, 2),
+            with_spread(&s.max_tip_error_mm, 2),
+            with_spread(&s.max_shape_error_mm, 2),
             reduction,
-            fixed(s.fallback_pct, 2),
+            with_sem(s.fallback_pct.mean, s.fallback_pct.sem, 2),
             fixed(s.time_per_waypoint_ms.mean, 3),
             fixed(s.time_per_waypoint_ms.median, 3),
         ));
     }
     md.push_str(
         "\nTip and shape errors are the maximum over each path (the paper's ē_tip and \
-         ē_shape; the shape error is the mean distance over the backbone sampled every 1 mm), \
-         then mean ± population standard deviation over paths. Shape reduction is \
+         ē_shape; the shape error is the mean distance over the backbone sampled every 1 mm \
+         from the base), then mean ± population standard deviation over paths, with the \
+         standard error of the mean (SE). Shape reduction is \
          r = (ē_shape,DLS − ē_shape) / ē_shape,DLS · 100 per path against DLS on the same path, \
          averaged over paths (– for DLS itself). Fallbacks are the waypoints at which \
          Algorithm 1 fell back to the DLS step, in percent of each path's waypoints, averaged \
          over paths. Time is the wall time of one waypoint's step over all waypoints.\n",
     );
+    let blocks: Vec<(&str, &Reduction)> = rows
+        .iter()
+        .map(|(key, s)| (*key, &s.shape_reduction_pct))
+        .filter(|(_, r)| !r.blocks.is_empty())
+        .collect();
+    if let Some((_, first)) = blocks.first() {
+        md.push_str(&format!(
+            "\n### Shape reduction per block of {} paths\n\n\
+             | Controller | blocks | min [%] | max [%] | per block [%] |\n|---|---:|---:|---:|---|\n",
+            first.block_paths
+        ));
+        for (key, r) in &blocks {
+            let each: Vec<String> = r.blocks.iter().map(|b| fixed(*b, 1)).collect();
+            md.push_str(&format!(
+                "| {} | {} | {} | {} | {} |\n",
+                ControllerKind::display_name_of(key),
+                r.blocks.len(),
+                fixed(r.block_min.unwrap_or(f64::NAN), 2),
+                fixed(r.block_max.unwrap_or(f64::NAN), 2),
+                each.join(", ")
+            ));
+        }
+    }
     let counts: Vec<String> = rows
         .iter()
         .map(|(key, s)| format!("{} {}", ControllerKind::display_name_of(key), s.waypoints))
@@ -301,16 +392,28 @@ mod tests {
         assert_eq!(s.keys().collect::<Vec<_>>(), ["dls", "qp-shape"]);
 
         let qp = &s["qp-shape"];
-        // tip 1, 3, 2: mean 2, population variance (1 + 1 + 0) / 3.
+        assert_eq!(qp.paths, 3);
+        // tip 1, 3, 2: mean 2, population variance (1 + 1 + 0) / 3, sample variance 1, so the
+        // standard error is 1 / sqrt(3).
         assert!(close(qp.max_tip_error_mm.mean, 2.0));
         assert!(close(qp.max_tip_error_mm.std, (2.0f64 / 3.0).sqrt()));
+        assert!(close(qp.max_tip_error_mm.sem, 1.0 / 3.0f64.sqrt()));
         // shape 2, 4, 6: mean 4, variance (4 + 0 + 4) / 3.
         assert!(close(qp.max_shape_error_mm.mean, 4.0));
         assert!(close(qp.max_shape_error_mm.std, (8.0f64 / 3.0).sqrt()));
-        // Reductions 50, 20 (the third path has none).
-        assert_eq!(qp.shape_reduction_pct.mean, Some(35.0));
+        // Reductions 50, 20 (the third path has none): std 15, sample std sqrt(450), SE 15.
+        let r = &qp.shape_reduction_pct;
+        assert_eq!(r.mean, Some(35.0));
+        assert_eq!(r.std, Some(15.0));
+        assert!(close(r.sem.unwrap(), 15.0));
+        assert_eq!(r.paths, 2);
+        // Three paths make no complete block of 100.
+        assert_eq!(r.block_paths, BLOCK_PATHS);
+        assert!(r.blocks.is_empty() && r.block_min.is_none());
         // Fallbacks 10, 0, 5.
-        assert!(close(qp.fallback_pct, 5.0));
+        assert!(close(qp.fallback_pct.mean, 5.0));
+        // Per-path mean times are all 1.
+        assert!(close(qp.time_per_waypoint_sem_ms, 0.0));
         // Times 4, 1, 3, 2: mean 2.5, median (2 + 3) / 2.
         assert!(close(qp.time_per_waypoint_ms.mean, 2.5));
         assert!(close(qp.time_per_waypoint_ms.median, 2.5));
@@ -322,10 +425,43 @@ mod tests {
         assert!(close(dls.max_shape_error_mm.mean, 6.0));
         assert!(close(dls.max_shape_error_mm.std, 2.0));
         assert_eq!(dls.shape_reduction_pct.mean, None);
-        assert!(close(dls.fallback_pct, 0.0));
+        assert_eq!(dls.shape_reduction_pct.sem, None);
+        assert!(close(dls.fallback_pct.mean, 0.0));
         assert!(close(dls.time_per_waypoint_ms.mean, 1.6 / 3.0));
         assert!(close(dls.time_per_waypoint_ms.median, 0.5));
         assert_eq!(dls.waypoints, 3);
+    }
+
+    #[test]
+    fn reductions_are_summarised_per_complete_block() {
+        // 7 paths in blocks of 3: blocks {0,1,2} and {3,4,5} complete, {6} not.
+        let paths: Vec<PathRecord> = (0..7)
+            .map(|k| {
+                let mut p = path_record(k, "qp-shape", 1.0, 2.0);
+                p.shape_reduction_pct = Some(f64::from(10 * k));
+                p
+            })
+            .collect();
+        let s = summarize_in_blocks(&paths, &[], 3);
+        let r = &s["qp-shape"].shape_reduction_pct;
+        assert_eq!(r.block_paths, 3);
+        assert_eq!(r.blocks, vec![10.0, 40.0]);
+        assert_eq!((r.block_min, r.block_max), (Some(10.0), Some(40.0)));
+        assert_eq!(r.mean, Some(30.0));
+        assert_eq!(r.paths, 7);
+        // A block missing a path is not complete.
+        let gappy: Vec<PathRecord> = paths.into_iter().filter(|p| p.path != 4).collect();
+        let s = summarize_in_blocks(&gappy, &[], 3);
+        assert_eq!(s["qp-shape"].shape_reduction_pct.blocks, vec![10.0]);
+        let md = summary_markdown("1", &summarize_in_blocks(&gappy, &[], 3));
+        assert!(
+            md.contains("### Shape reduction per block of 3 paths"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| QP Shape | 1 | 10.00 | 10.00 | 10.0 |"),
+            "{md}"
+        );
     }
 
     #[test]
@@ -485,14 +621,29 @@ mod tests {
                 "fallback_pct",
                 "max_shape_error_mm",
                 "max_tip_error_mm",
+                "paths",
                 "shape_reduction_pct",
                 "time_per_waypoint_ms",
+                "time_per_waypoint_sem_ms",
                 "waypoints",
             ]
         );
-        assert_eq!(keys_of(&qp["max_tip_error_mm"]), ["mean", "std"]);
-        assert_eq!(keys_of(&qp["max_shape_error_mm"]), ["mean", "std"]);
-        assert_eq!(keys_of(&qp["shape_reduction_pct"]), ["mean"]);
+        assert_eq!(keys_of(&qp["max_tip_error_mm"]), ["mean", "sem", "std"]);
+        assert_eq!(keys_of(&qp["max_shape_error_mm"]), ["mean", "sem", "std"]);
+        assert_eq!(keys_of(&qp["fallback_pct"]), ["mean", "sem", "std"]);
+        assert_eq!(
+            keys_of(&qp["shape_reduction_pct"]),
+            [
+                "block_max",
+                "block_min",
+                "block_paths",
+                "blocks",
+                "mean",
+                "paths",
+                "sem",
+                "std"
+            ]
+        );
         assert_eq!(keys_of(&qp["time_per_waypoint_ms"]), ["mean", "median"]);
         assert_eq!(qp["shape_reduction_pct"]["mean"], 35.0);
         assert_eq!(qp["waypoints"], 4);
@@ -518,11 +669,18 @@ mod tests {
             "| Controller | Tube set | Mean Tip Error [mm] | Mean Shape Error [mm] \
              | Avg. Shape Reduction % | Fallbacks % | Time per waypoint [ms] (mean / median) |"
         ));
-        let qp_shape =
-            md.find("| QP Shape | 2 | 2.00 ± 0.82 | 4.00 ± 1.63 | 35.00 | 5.00 | 2.500 / 2.500 |");
+        // Tip 1, 3, 2: SE 1/sqrt(3) = 0.577; shape 2, 4, 6: SE 2/sqrt(3) = 1.155; reductions
+        // 50, 20: SE 15; fallbacks 10, 0, 5: SE 2.89. One path: no SE.
+        let qp_shape = md.find(
+            "| QP Shape | 2 | 2.00 ± 0.82 (SE 0.58) | 4.00 ± 1.63 (SE 1.15) | 35.00 (SE 15.00) \
+             | 5.00 (SE 2.89) | 2.500 / 2.500 |",
+        );
         let qp_tip =
             md.find("| QP Tip | 2 | 1.50 ± 0.00 | 5.00 ± 0.00 | -3.25 | 0.00 | 1.235 / 1.235 |");
-        let dls = md.find("| DLS Tip | 2 | 0.20 ± 0.10 | 6.00 ± 2.00 | – | 0.00 | 0.533 / 0.500 |");
+        let dls = md.find(
+            "| DLS Tip | 2 | 0.20 ± 0.10 (SE 0.10) | 6.00 ± 2.00 (SE 2.00) | – | 0.00 (SE 0.00) \
+             | 0.533 / 0.500 |",
+        );
         assert!(
             qp_shape.is_some() && qp_tip.is_some() && dls.is_some(),
             "{md}"

@@ -1,11 +1,12 @@
 //! The simulation study's records: one per controller and waypoint ([`WaypointRecord`], around
 //! the [`StepRecord`] the bag replay writes too), one per controller and path
 //! ([`PathRecord`]), the backbone traces behind Fig. 5 ([`BackboneTrace`]), and the summary
-//! behind Table II ([`ControllerSummary`], of the statistics in [`crate::stats`]).
+//! behind Table II ([`ControllerSummary`] with its [`Reduction`], of the statistics in
+//! [`crate::stats`]).
 
 use serde::{Deserialize, Serialize};
 
-pub use crate::stats::{Mean, MeanMedian, MeanStd};
+pub use crate::stats::{MeanMedian, MeanStdSem};
 use crate::steps::StepRecord;
 
 /// One controller's step at one waypoint of one path.
@@ -61,19 +62,44 @@ pub struct BackboneTrace {
     pub backbones_mm: Vec<Vec<[f64; 3]>>,
 }
 
-/// One controller's row of Table II.
+/// The shape reduction of one controller against DLS over the paths, and its spread.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Reduction {
+    /// Mean over the paths with a reduction (%); `None` if there are none (DLS itself).
+    pub mean: Option<f64>,
+    /// Population standard deviation over those paths (%).
+    pub std: Option<f64>,
+    /// Standard error of the mean (%); `None` for fewer than two paths.
+    pub sem: Option<f64>,
+    /// Paths with a reduction.
+    pub paths: u32,
+    /// Paths per block (the study's path indices `[b B, (b + 1) B)` form block `b`).
+    pub block_paths: u32,
+    /// The mean reduction of every complete block, in block order (%).
+    pub blocks: Vec<f64>,
+    /// The least of the block means (%).
+    pub block_min: Option<f64>,
+    /// The greatest of the block means (%).
+    pub block_max: Option<f64>,
+}
+
+/// One controller's row of Table II, every figure with its spread over paths.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ControllerSummary {
-    /// Maximum tip error per path: mean and std over paths (mm).
-    pub max_tip_error_mm: MeanStd,
-    /// Maximum shape error per path: mean and std over paths (mm).
-    pub max_shape_error_mm: MeanStd,
-    /// Per-path shape reduction vs DLS, averaged over paths (%).
-    pub shape_reduction_pct: Mean,
-    /// Fallbacks per path in percent of its waypoints, averaged over paths.
-    pub fallback_pct: f64,
-    /// Step time over all waypoints (ms).
+    /// Paths the controller ran.
+    pub paths: u32,
+    /// Maximum tip error per path: mean, std and standard error over paths (mm).
+    pub max_tip_error_mm: MeanStdSem,
+    /// Maximum shape error per path: mean, std and standard error over paths (mm).
+    pub max_shape_error_mm: MeanStdSem,
+    /// Per-path shape reduction vs DLS over paths, and per block of paths (%).
+    pub shape_reduction_pct: Reduction,
+    /// Fallbacks per path in percent of its waypoints: mean, std and standard error over paths.
+    pub fallback_pct: MeanStdSem,
+    /// Step time over all waypoints (ms); its standard error is that of the per-path mean times.
     pub time_per_waypoint_ms: MeanMedian,
+    /// Standard error of the per-path mean step times (ms).
+    pub time_per_waypoint_sem_ms: f64,
     /// Waypoints over all paths.
     pub waypoints: u64,
 }

@@ -214,9 +214,7 @@ fn run_variant(
     for (k, w) in waypoints.iter().enumerate() {
         let report = ctl.step(Vector3::from(*w))?;
         if traced {
-            let mut b = vec![[0.0; 3]];
-            b.extend(report.backbone_mm.iter().map(|p| [p.x, p.y, p.z]));
-            backbones.push(b);
+            backbones.push(report.backbone_mm.iter().map(|p| [p.x, p.y, p.z]).collect());
         }
         let step = StepRecord::from_report(k as u32, report);
         times.push(step.solve_time_ms);

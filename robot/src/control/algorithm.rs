@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use super::desired::{BACKBONE_SAMPLING_MM, DesiredShape};
 use super::dls::{DlsSettings, dls_to_target, project_into_limits};
 use super::qp::{QpController, QpProblem, QpSettings, QpStatus};
-use super::shape_points::dense_arclengths;
+use super::shape_points::{dense_arclengths, evaluation_arclengths};
 use crate::error::{Result, RobotError};
 use crate::kinematics::{BackbonePoint, Model};
 use crate::limits::JointLimits;
@@ -191,7 +191,7 @@ pub struct StepReport {
     /// Mean distance at the controller's shape points after the step (at the new tube ends'
     /// placement) (mm).
     pub shape_error_points_mm: f64,
-    /// The evaluation metric: mean distance over the backbone every 1 mm (mm).
+    /// The evaluation metric: mean distance over the backbone every 1 mm, base included (mm).
     pub shape_error_mm: f64,
     /// Wall time of the control step: model, Jacobians, QP, full-model check, fallback.
     pub solve_time: Duration,
@@ -199,7 +199,7 @@ pub struct StepReport {
     pub q: Vec<f64>,
     /// Tip after the step (mm).
     pub tip_mm: Vector3<f64>,
-    /// The backbone after the step at the evaluation arclengths (base excluded) (mm).
+    /// The backbone after the step at the evaluation arclengths, from the base (mm).
     pub backbone_mm: Vec<Vector3<f64>>,
 }
 
@@ -335,9 +335,10 @@ impl<'m> ShapeControl<'m> {
             }
         };
         let solve_time = start.elapsed();
-        // Evaluation (not timed), in one solve at q_{k+1}: the backbone every 1 mm, then the
-        // m points at the new tube ends.
-        let eval_s = dense_arclengths(q_next[0], self.settings.algorithm.evaluation_spacing_mm);
+        // Evaluation (not timed), in one solve at q_{k+1}: the backbone every 1 mm from the
+        // base, then the m points at the new tube ends.
+        let eval_s =
+            evaluation_arclengths(q_next[0], self.settings.algorithm.evaluation_spacing_mm);
         let point_s = self.settings.qp.shape_points.arclengths_mm(&q_next[..n]);
         let all_s: Vec<f64> = eval_s.iter().chain(&point_s).copied().collect();
         let mut shape = self.model.shape(&q_next, Some(&warm), &all_s)?;

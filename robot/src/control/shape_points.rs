@@ -78,7 +78,7 @@ impl ShapePoints {
 }
 
 /// `N = ceil(l1 / spacing)` equally spaced arclengths `l1 j / N`, `j = 1..N` (the base, where
-/// every shape agrees, excluded; the tip included).
+/// every shape agrees, excluded; the tip included): the controller's dense shape points.
 pub fn dense_arclengths(l1_mm: f64, spacing_mm: f64) -> Vec<f64> {
     if l1_mm.is_nan() || l1_mm <= 0.0 {
         return Vec::new();
@@ -87,6 +87,17 @@ pub fn dense_arclengths(l1_mm: f64, spacing_mm: f64) -> Vec<f64> {
     (1..=count)
         .map(|j| l1_mm * j as f64 / count as f64)
         .collect()
+}
+
+/// The evaluation metric's arclengths (conventions.md, "the backbone sampled every 1 mm from
+/// the base"): the base `s = 0` and then [`dense_arclengths`], `l1 j / N` for `j = 0..N`;
+/// empty when `l1` is not positive.
+pub fn evaluation_arclengths(l1_mm: f64, spacing_mm: f64) -> Vec<f64> {
+    let dense = dense_arclengths(l1_mm, spacing_mm);
+    if dense.is_empty() {
+        return dense;
+    }
+    std::iter::once(0.0).chain(dense).collect()
 }
 
 #[cfg(test)]
@@ -112,6 +123,14 @@ mod tests {
             9
         );
         assert!(ShapePoints::for_count(4, 3).is_err());
+        let eval = evaluation_arclengths(10.5, 1.0);
+        assert_eq!(eval.len(), 12);
+        assert_eq!((eval[0], eval[11]), (0.0, 10.5));
+        assert!(
+            eval.windows(2)
+                .all(|w| w[1] - w[0] <= 1.0 + 1e-12 && w[1] > w[0])
+        );
+        assert!(evaluation_arclengths(0.0, 1.0).is_empty());
         let dense = ShapePoints::Dense { spacing_mm: 1.0 }.arclengths_mm(&[10.5, 5.0, 2.0]);
         assert_eq!(dense.len(), 11);
         assert_eq!(*dense.last().unwrap(), 10.5);
