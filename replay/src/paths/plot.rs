@@ -1,5 +1,5 @@
-//! The workspace figure of `ctr-replay workspace` (`workspace.png` and `.svg`): the sampled
-//! bounds as a side view of the solid of revolution (radius across, height up), one outline per
+//! The workspace figure of `ctr-replay workspace` (`workspace.png` and `.svg`): the bounds as
+//! a side view of the solid of revolution (radius across, height up), one outline per
 //! sample count, and beside it how far the outer bound moved from one count to the next, with
 //! the tolerance marked.
 
@@ -95,7 +95,7 @@ impl Figure for WorkspaceFigure<'_> {
             .fold(0.0, f64::max);
         let mut chart = chart_2d(
             &left,
-            Some("Sampled bounds"),
+            Some("Inner and outer bound"),
             error_axis(Some(r_max), 1.0),
             z_range,
         )?;
@@ -193,7 +193,7 @@ pub fn plot_workspace(
     tolerance_mm: f64,
 ) -> Result<()> {
     let figure = WorkspaceFigure {
-        title: format!("Tip workspace of tube set {label}: sampled bounds per z bin"),
+        title: format!("Tip workspace of tube set {label}: radial bounds per z bin"),
         convergence,
         tolerance_mm,
     };

@@ -24,17 +24,17 @@
 //! greatest radius among its tips; nothing is interpolated.
 //!
 //! **Containment** ([`Workspace::contains`], [`Workspace::bounds_at`]): a point is inside only
-//! if its height is within the sampled `[z_min, z_max]`, its bin holds at least one tip, and its
-//! radius is within that bin's bounds and within those of each neighbouring bin that holds tips;
-//! nothing is interpolated. A bin's bound is the most extreme radius found anywhere in its 1 mm
-//! of height, so on its own it overstates the reach at heights where the bound is smaller (it
-//! changes by up to a few millimetres per bin near the top and the base). Where the bound
-//! changes monotonically over three bins, the true bound at any height of the middle bin is at
-//! least the smaller of its neighbours', so the intersection keeps the point inside the
-//! reachable set; the bounds themselves are tips of admissible configurations. (Intersecting
-//! only sparse bins, as first planned, left first waypoints up to 0.1 mm outside the reach on
-//! tube set 2, where DLS then missed its 0.15 mm goal on 39 of 1000 paths, against 8 with
-//! every bin intersected.)
+//! if its height is within the sampled `[z_min, z_max]`, its bin and both neighbouring bins hold
+//! tips, and its radius is within the bounds of all three; nothing is interpolated. A bin's
+//! bound is the most extreme radius found anywhere in its 1 mm of height, so on its own it
+//! overstates the reach at heights where the bound is smaller (it changes by up to several
+//! millimetres per bin near the top and the base). Where the bound changes monotonically over
+//! three bins, the true bound at any height of the middle bin is at least the smaller of its
+//! neighbours', so the intersection keeps the point inside the reachable set; the lowest and
+//! the highest bin are never a middle bin, so they are outside. The bounds themselves are tips
+//! of admissible configurations. (Intersecting only sparse bins, as first planned, let first
+//! waypoints near the base and targets in the top bin lie beyond the reach: on 1000 paths of
+//! tube set 2, DLS then missed its 0.15 mm goal on 39 paths, against 6 under this rule.)
 //!
 //! ```no_run
 //! use ctr_replay::paths::{Workspace, WorkspaceSettings, default_cache_dir};
@@ -307,18 +307,16 @@ impl Workspace {
     }
 
     /// `(inner, outer)` radial bounds at height `z_mm` (mm) under the containment rule of the
-    /// module documentation: the bounds of its bin, intersected with those of the neighbouring
-    /// bins that hold tips. `None` outside `[z_min, z_max]`, in a bin without tips, or where the
-    /// intersection is empty.
+    /// module documentation: the bounds of its bin intersected with those of both neighbouring
+    /// bins. `None` outside `[z_min, z_max]`, where the bin or a neighbour holds no tips (the
+    /// lowest and the highest bin among them), or where the intersection is empty.
     pub fn bounds_at(&self, z_mm: f64) -> Option<(f64, f64)> {
         let k = self.bin_of(z_mm)?;
+        let below = self.sampled_bounds(k.checked_sub(1)?)?;
         let own = self.sampled_bounds(k)?;
-        let neighbours = [k.checked_sub(1), Some(k + 1)];
-        let (inner, outer) = neighbours
-            .into_iter()
-            .flatten()
-            .filter_map(|j| self.sampled_bounds(j))
-            .fold(own, |(i, o), (ni, no)| (i.max(ni), o.min(no)));
+        let above = self.sampled_bounds(k + 1)?;
+        let inner = own.0.max(below.0).max(above.0);
+        let outer = own.1.min(below.1).min(above.1);
         (inner <= outer).then_some((inner, outer))
     }
 
@@ -854,53 +852,55 @@ mod tests {
         assert_ne!(a.fingerprint, c.fingerprint);
     }
 
-    /// Bins [10, 11), [11, 12), [12, 13), [13, 14) with 30, 5, 0 and 40 tips.
+    /// Bins [10, 11) .. [15, 16) with 30, 30, 5, 30, 0 and 30 tips.
     fn toy() -> Workspace {
         Workspace {
             z_min_mm: 10.2,
-            z_max_mm: 13.9,
+            z_max_mm: 15.9,
             bin_mm: 1.0,
             z0_mm: 10.0,
-            tips: vec![30, 5, 0, 40],
-            inner_mm: vec![1.0, 2.0, 0.0, 0.5],
-            outer_mm: vec![10.0, 20.0, 0.0, 30.0],
+            tips: vec![30, 30, 5, 30, 0, 30],
+            inner_mm: vec![1.0, 1.5, 2.0, 0.5, 0.0, 0.2],
+            outer_mm: vec![10.0, 12.0, 20.0, 30.0, 0.0, 5.0],
             center_xy_mm: [0.0, 0.0],
-            samples: 75,
+            samples: 125,
             settings: WorkspaceSettings::default(),
             fingerprint: 0,
         }
     }
 
     #[test]
-    fn bounds_are_those_of_the_bin_and_of_the_neighbours_of_a_sparse_bin() {
+    fn bounds_are_those_of_the_bin_and_both_its_neighbours() {
         let ws = toy();
         assert!(ws.is_consistent());
-        assert_eq!(ws.bin_centers_mm(), vec![10.5, 11.5, 12.5, 13.5]);
+        assert_eq!(
+            ws.bin_centers_mm(),
+            vec![10.5, 11.5, 12.5, 13.5, 14.5, 15.5]
+        );
         // Outside the sampled heights.
         assert_eq!(ws.bounds_at(10.1), None);
-        assert_eq!(ws.bounds_at(13.95), None);
+        assert_eq!(ws.bounds_at(15.95), None);
         assert_eq!(ws.bounds_at(f64::NAN), None);
-        // The lowest bin: its own bounds and its neighbour's, the same over the whole bin
-        // (nothing interpolated).
-        assert_eq!(ws.bounds_at(10.2), Some((2.0, 10.0)));
-        assert_eq!(ws.bounds_at(10.999), Some((2.0, 10.0)));
-        // Intersected with the neighbours that hold tips (the empty one above has no bounds
-        // to add).
-        assert_eq!(ws.bin_of(11.0), Some(1));
+        // The lowest and the highest bin have no neighbour on one side: outside.
+        assert_eq!(ws.bin_of(10.5), Some(0));
+        assert_eq!(ws.bounds_at(10.5), None);
+        assert_eq!(ws.bounds_at(15.5), None);
+        // A middle bin: the intersection of the three, the same over the whole bin (nothing
+        // interpolated).
         assert_eq!(ws.bounds_at(11.0), Some((2.0, 10.0)));
-        // An empty bin: nothing is inside.
-        assert_eq!(ws.bounds_at(12.5), None);
-        assert!(!ws.contains([1.0, 0.0, 12.5]));
-        // The top bin: its neighbour below is empty.
-        assert_eq!(ws.bounds_at(13.9), Some((0.5, 30.0)));
-        assert!(ws.contains([3.0, 4.0, 10.5]));
-        assert!(!ws.contains([1.5, 0.0, 10.5]));
-        assert!(!ws.contains([15.0, 0.0, 11.5]));
-        assert!(ws.contains([0.0, 15.0, 13.5]));
+        assert_eq!(ws.bounds_at(11.999), Some((2.0, 10.0)));
+        assert_eq!(ws.bounds_at(12.5), Some((2.0, 12.0)));
+        // Next to an empty bin, and the empty bin itself: outside.
+        assert_eq!(ws.bounds_at(13.5), None);
+        assert_eq!(ws.bounds_at(14.5), None);
+        assert!(ws.contains([3.0, 4.0, 11.5]));
+        assert!(!ws.contains([1.5, 0.0, 11.5]));
+        assert!(!ws.contains([11.0, 0.0, 11.5]));
+        assert!(ws.contains([0.0, 11.0, 12.5]));
+        assert!(!ws.contains([1.0, 0.0, 13.5]));
         // A bin whose neighbours leave nothing.
         let disjoint = Workspace {
-            inner_mm: vec![1.0, 12.0, 0.0, 0.5],
-            outer_mm: vec![10.0, 20.0, 0.0, 30.0],
+            inner_mm: vec![1.0, 1.5, 15.0, 0.5, 0.0, 0.2],
             ..toy()
         };
         assert_eq!(disjoint.bounds_at(11.5), None);
@@ -925,7 +925,7 @@ mod tests {
         assert!(bad(|w| w.z0_mm = 9.0));
         assert!(bad(|w| w.z_max_mm = 14.5));
         // An empty bin's zeros are not bounds.
-        assert!(!bad(|w| w.inner_mm[2] = 0.0));
+        assert!(!bad(|w| w.inner_mm[4] = 3.0));
     }
 
     #[test]
