@@ -5,23 +5,115 @@
 //!
 //! `cargo run --release -p ctr-analyze --example segment_sweep -- [COUNT] [SEED]`
 //! (default 1000 configurations, seed 1).
+//!
+//! With `--mode NAME|all` first, it measures instead the hard cases of `tests/common/hard.rs`
+//! (the ways real photographs defeated the segmenter, issue 13), `COUNT` per mode (default
+//! 100): per mode the rate of frames traced whole (status `ok`, every point within 2 px of the
+//! true centerline and the tip within 5 px of the true end), the frames with status `ok` whose
+//! trace is wrong, and those not segmented. With `SEGMENT_SWEEP_SAVE=DIR` in the environment
+//! the first frame of each mode is written there as `<mode>.png`.
 #![allow(clippy::unwrap_used, missing_docs)]
 
 #[path = "../tests/common/mod.rs"]
 mod common;
+#[path = "../tests/common/hard.rs"]
+mod hard;
 
 use common::{background, base_hint, camera, frame, max_distance, robot, truth};
 use ctr_analyze::{SegmentSettings, Segmenter};
 use ctr_bench::{CameraView, Scene};
+use hard::{Hard, hard_case};
+
+/// A hard case traced whole: every point within this of the true centerline (px) ...
+const HARD_LINE_PX: f64 = 2.0;
+/// ... and the tip within this of the true end (px).
+const HARD_TIP_PX: f64 = 5.0;
+
+/// The hard-case sweep of `modes`, `count` random configurations each.
+fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut() -> f64) {
+    let views = [CameraView::Yz, CameraView::Xz];
+    let cameras: Vec<_> = views.iter().map(|&v| camera(v, 640, 360, 80, 21)).collect();
+    println!(
+        "| mode | traced whole | ok but wrong | not segmented | median line error [px] | median tip error [px] |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|");
+    for &mode in modes {
+        let (mut whole, mut wrong, mut failed) = (0, 0, 0);
+        let mut line_errors = Vec::new();
+        let mut tip_errors = Vec::new();
+        for k in 0..count {
+            let l3 = 10.0 + 30.0 * uniform();
+            let d2 = 6.0 + 14.0 * uniform();
+            let d1 = 6.0 + 14.0 * uniform();
+            let a: [f64; 3] = std::array::from_fn(|_| -3.1 + 6.2 * uniform());
+            let v = usize::from(uniform() < 0.5);
+            let q = [l3 + d2 + d1, l3 + d2, l3, a[0], a[1], a[2]];
+            let case = hard_case(mode, &cameras[v], &q, seed * 1_000_003 + k as u64);
+            if k == 0 {
+                if let Some(dir) = std::env::var_os("SEGMENT_SWEEP_SAVE") {
+                    let path = std::path::Path::new(&dir).join(format!("{}.png", mode.name()));
+                    case.frame.save_png(&path).unwrap();
+                }
+            }
+            let Some(bg) = case.background else {
+                // Today's segmenter needs a background.
+                failed += 1;
+                continue;
+            };
+            let seg = Segmenter::new(bg, SegmentSettings::default()).unwrap();
+            let s = seg.segment(case.frame.view(), &case.hint);
+            if !s.is_ok() {
+                failed += 1;
+                continue;
+            }
+            let line = max_distance(&s.centerline, &case.truth);
+            let end = *case.truth.last().unwrap();
+            let tip = s
+                .tip
+                .map_or(f64::INFINITY, |t| (t[0] - end[0]).hypot(t[1] - end[1]));
+            line_errors.push(line);
+            tip_errors.push(tip);
+            if line <= HARD_LINE_PX && tip <= HARD_TIP_PX {
+                whole += 1;
+            } else {
+                wrong += 1;
+            }
+        }
+        let median = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v.get(v.len() / 2)
+                .map_or("–".to_owned(), |m| format!("{m:.1}"))
+        };
+        println!(
+            "| {} | {whole} / {count} | {wrong} | {failed} | {} | {} |",
+            mode.name(),
+            median(&mut line_errors),
+            median(&mut tip_errors)
+        );
+    }
+}
 
 /// The goal of the segmentation (px).
 const GOAL_PX: f64 = 1.5;
 
 fn main() {
-    let mut args = std::env::args().skip(1);
+    let mut args = std::env::args().skip(1).peekable();
+    let modes: Option<Vec<Hard>> = if args.peek().map(String::as_str) == Some("--mode") {
+        args.next();
+        let name = args.next().expect("--mode NAME|all");
+        Some(if name == "all" {
+            Hard::ALL.to_vec()
+        } else {
+            vec![Hard::from_name(&name).expect("--mode: a mode of tests/common/hard.rs or all")]
+        })
+    } else {
+        None
+    };
     let count: usize = args
         .next()
-        .map_or(1000, |a| a.parse().expect("COUNT: a number"));
+        .map_or(if modes.is_some() { 100 } else { 1000 }, |a| {
+            a.parse().expect("COUNT: a number")
+        });
     let seed: u64 = args
         .next()
         .map_or(1, |a| a.parse().expect("SEED: a number"));
@@ -33,6 +125,10 @@ fn main() {
         state ^= state >> 27;
         (state.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
     };
+    if let Some(modes) = modes {
+        hard_sweep(&modes, count, seed, &mut uniform);
+        return;
+    }
     let views = [CameraView::Yz, CameraView::Xz];
     let cameras: Vec<_> = views
         .iter()

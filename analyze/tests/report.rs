@@ -174,6 +174,13 @@ fn pixel_errors_agree_with_the_true_shape_and_the_tables_are_complete() {
     ] {
         assert!(html.contains(&format!("src=\"{img}\"")), "{img}");
     }
+    // Every table scrolls in its own box rather than widening the page.
+    assert!(html.contains(".table-scroll { overflow-x: auto;"));
+    assert_eq!(
+        html.matches("<table>").count(),
+        html.matches("<div class=\"table-scroll\"><table>").count()
+    );
+    assert!(html.matches("<table>").count() >= 3);
 }
 
 #[test]

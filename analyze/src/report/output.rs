@@ -321,8 +321,9 @@ fn html_escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// `t` as an HTML table in a box that scrolls sideways when the table is wider than the page.
 fn html_table(t: &Table) -> String {
-    let mut s = String::from("<table>\n<tr>");
+    let mut s = String::from("<div class=\"table-scroll\"><table>\n<tr>");
     for n in t.names() {
         let _ = write!(s, "<th>{}</th>", html_escape(n));
     }
@@ -338,7 +339,7 @@ fn html_table(t: &Table) -> String {
         }
         s.push_str("</tr>\n");
     }
-    s.push_str("</table>\n");
+    s.push_str("</table></div>\n");
     s
 }
 
@@ -347,7 +348,8 @@ fn html(b: &ReportContent, warnings: &Warnings) -> String {
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
          <title>Shape-control report</title>\n<style>\n\
          body { font-family: sans-serif; max-width: 1300px; margin: 2em auto; color: #222; }\n\
-         table { border-collapse: collapse; margin: 1em 0; font-size: 14px; }\n\
+         .table-scroll { overflow-x: auto; max-width: 100%; margin: 1em 0; }\n\
+         table { border-collapse: collapse; font-size: 14px; }\n\
          th, td { border: 1px solid #ccc; padding: 3px 8px; text-align: right; }\n\
          th { background: #f2f2f2; }\n\
          td:first-child, th:first-child { text-align: left; }\n\

@@ -1,0 +1,76 @@
+//! The hard test frames of `common/hard.rs` are what they claim: each mode renders, its true
+//! centerline lies in the image, and the mode's feature is where it should be. (How the
+//! segmenter fares on them is measured by `examples/segment_sweep.rs --mode all`.)
+
+use crate::common::camera;
+use crate::hard::{Hard, hard_case};
+use ctr_analyze::BaseHint;
+use ctr_bench::CameraView;
+
+const Q: [f64; 6] = [50.0, 35.0, 20.0, 0.3, -0.4, 1.0];
+
+fn grey(img: &ctr_analyze::RgbImage, p: [f64; 2]) -> f64 {
+    let (x, y) = (p[0].round() as usize, p[1].round() as usize);
+    let i = 3 * (y * img.width as usize + x);
+    img.data[i..i + 3]
+        .iter()
+        .map(|&v| f64::from(v))
+        .sum::<f64>()
+        / 3.0
+}
+
+#[test]
+fn every_hard_mode_renders_with_its_feature() {
+    let cam = camera(CameraView::Yz, 640, 360, 80, 21);
+    for mode in Hard::ALL {
+        assert_eq!(Hard::from_name(mode.name()), Some(mode));
+        let case = hard_case(mode, &cam, &Q, 5);
+        assert_eq!(
+            (case.frame.width, case.frame.height),
+            (640, 360),
+            "{mode:?}"
+        );
+        assert!(case.truth.len() > 10, "{mode:?}");
+        for p in &case.truth {
+            assert!(
+                p[0] >= 0.0 && p[1] >= 0.0 && p[0] < 640.0 && p[1] < 360.0,
+                "{mode:?}: {p:?}"
+            );
+        }
+        assert_eq!(
+            case.background.is_none(),
+            mode == Hard::NoBackground,
+            "{mode:?}"
+        );
+        assert_eq!(
+            matches!(case.hint, BaseHint::LeftEdge),
+            mode == Hard::DarkBorderObject,
+            "{mode:?}"
+        );
+    }
+    // The faint tube extends the truth 40-70 px beyond the robot's projected tip.
+    let plain = hard_case(Hard::ShiftedBackground, &cam, &Q, 5);
+    let faint = hard_case(Hard::FaintTip, &cam, &Q, 5);
+    let (a, b) = (plain.truth.last().unwrap(), faint.truth.last().unwrap());
+    let extra = (a[0] - b[0]).hypot(a[1] - b[1]);
+    assert!((39.0..=71.0).contains(&extra), "{extra}");
+    // Its end is on a black dot of a white board, and the tube itself is light.
+    let end = *faint.truth.last().unwrap();
+    let before = faint.truth[faint.truth.len() - 15];
+    assert!(
+        grey(&faint.frame, before) > 180.0,
+        "{}",
+        grey(&faint.frame, before)
+    );
+    // The dot around the end: dark 3 px beyond it along the tube, where the tube is not.
+    let len = (end[0] - before[0]).hypot(end[1] - before[1]);
+    let beside = [
+        end[0] + 3.0 * (end[0] - before[0]) / len,
+        end[1] + 3.0 * (end[1] - before[1]) / len,
+    ];
+    assert!(
+        grey(&faint.frame, beside) < 120.0,
+        "{}",
+        grey(&faint.frame, beside)
+    );
+}
