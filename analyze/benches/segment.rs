@@ -60,6 +60,44 @@ fn bench(c: &mut Criterion) {
     group.bench_function("1920x1080/decoded", |b| {
         b.iter(|| full.segmenter.segment(full.frame.view(), &full.base))
     });
+    // The same without registering the background (what it costs).
+    let unregistered = Segmenter::new(
+        full.segmenter.background().clone(),
+        SegmentSettings {
+            register_max_shift_px: 0,
+            register_gain: false,
+            ..SegmentSettings::default()
+        },
+    )
+    .unwrap();
+    group.bench_function("1920x1080/decoded_without_registration", |b| {
+        b.iter(|| unregistered.segment(full.frame.view(), &full.base))
+    });
+    // A frame from a camera that moved by (2, -3) px and brightened by 15 %: the background is
+    // registered and rebuilt.
+    let moved: Vec<u8> = {
+        let f = &full.frame;
+        let (w, h) = (f.width as i64, f.height as i64);
+        let mut out = vec![0u8; f.data.len()];
+        for y in 0..h {
+            for x in 0..w {
+                let (sx, sy) = ((x - 2).clamp(0, w - 1), (y + 3).clamp(0, h - 1));
+                for c in 0..3 {
+                    let v = f64::from(f.data[(3 * (sy * w + sx)) as usize + c]) * 1.15;
+                    out[(3 * (y * w + x)) as usize + c] = v.min(255.0) as u8;
+                }
+            }
+        }
+        out
+    };
+    let moved = RgbImage {
+        width: full.frame.width,
+        height: full.frame.height,
+        data: moved,
+    };
+    group.bench_function("1920x1080/decoded_moved_camera", |b| {
+        b.iter(|| full.segmenter.segment(moved.view(), &full.base))
+    });
     group.bench_function("1920x1080/with_jpeg_decode", |b| {
         b.iter(|| {
             let frame = RgbImage::decode("frame", &full.jpeg).unwrap();

@@ -74,3 +74,40 @@ fn every_hard_mode_renders_with_its_feature() {
         grey(&faint.frame, beside)
     );
 }
+
+/// A camera that moved by (2, -3) px and brightened by 15 % since its background frames: the
+/// background is registered to each frame, and the whole robot traced (every point within
+/// 2 px of the true centerline, the tip within 5 px) on every one of 6 random configurations
+/// (fixed seed; `segment_sweep --mode shifted_background` measures 100 of 100).
+#[test]
+fn a_moved_and_brightened_camera_is_registered() {
+    use ctr_analyze::{SegmentSettings, Segmenter};
+    let cams = [
+        camera(CameraView::Yz, 640, 360, 80, 21),
+        camera(CameraView::Xz, 640, 360, 80, 21),
+    ];
+    let mut rng = ctr_rng::Rng::new(13, 0);
+    for k in 0..6 {
+        let l3 = rng.range(10.0, 40.0);
+        let (d2, d1) = (rng.range(6.0, 20.0), rng.range(6.0, 20.0));
+        let a: [f64; 3] = std::array::from_fn(|_| rng.range(-3.1, 3.1));
+        let q = [l3 + d2 + d1, l3 + d2, l3, a[0], a[1], a[2]];
+        let case = hard_case(Hard::ShiftedBackground, &cams[k % 2], &q, 100 + k as u64);
+        let seg = Segmenter::new(case.background.unwrap(), SegmentSettings::default()).unwrap();
+        let s = seg.segment(case.frame.view(), &case.hint);
+        assert!(s.is_ok(), "{k} {q:?}: {:?}", s.status);
+        // The background's content was moved by (2, -3) px: moved back to match the frame.
+        assert_eq!(s.registration.shift_px, [-2, 3], "{k}");
+        for g in s.registration.gain {
+            assert!((g - 1.0 / 1.15).abs() < 0.02, "{k}: {g}");
+        }
+        let line = crate::common::max_distance(&s.centerline, &case.truth);
+        let end = case.truth.last().unwrap();
+        let tip = s.tip.unwrap();
+        let tip_error = (tip[0] - end[0]).hypot(tip[1] - end[1]);
+        assert!(
+            line <= 2.0 && tip_error <= 5.0,
+            "{k} {q:?}: {line} px, tip {tip_error} px"
+        );
+    }
+}

@@ -127,16 +127,64 @@ pub(crate) fn pixel_difference(a: &[u8], b: &[u8]) -> u8 {
     (s / 2).min(255) as u8
 }
 
-/// The difference image sampler at full resolution (computed on demand, never stored whole).
+/// The difference image sampler at full resolution (computed on demand, never stored whole),
+/// against the background registered to the frame: its content moved by `shift` (edges
+/// repeated) and each channel scaled by `gain` (fixed point, 256 = 1).
 #[derive(Clone, Copy)]
 pub(crate) struct Difference<'a> {
     pub image: &'a [u8],
     pub background: &'a [u8],
     pub width: usize,
     pub height: usize,
+    pub shift: [i64; 2],
+    pub gain: [u32; 3],
 }
 
-impl Difference<'_> {
+impl<'a> Difference<'a> {
+    /// `image` against `background` as it is.
+    pub fn plain(image: &'a [u8], background: &'a [u8], width: usize, height: usize) -> Self {
+        Self {
+            image,
+            background,
+            width,
+            height,
+            shift: [0, 0],
+            gain: [256; 3],
+        }
+    }
+
+    /// Whether the background is used as it is (the fast path).
+    #[inline]
+    pub fn is_plain(&self) -> bool {
+        self.shift == [0, 0] && self.gain == [256; 3]
+    }
+
+    /// The registered background's pixel at column `x`, row `y`.
+    #[inline]
+    fn background_at(&self, x: usize, y: usize) -> [u8; 3] {
+        let (w, h) = (self.width as i64, self.height as i64);
+        let sx = (x as i64 - self.shift[0]).clamp(0, w - 1) as usize;
+        let sy = (y as i64 - self.shift[1]).clamp(0, h - 1) as usize;
+        let j = 3 * (sy * self.width + sx);
+        let scale = |v: u8, g: u32| ((u32::from(v) * g + 128) >> 8).min(255) as u8;
+        [
+            scale(self.background[j], self.gain[0]),
+            scale(self.background[j + 1], self.gain[1]),
+            scale(self.background[j + 2], self.gain[2]),
+        ]
+    }
+
+    /// The difference at column `x`, row `y`.
+    #[inline]
+    pub fn at(&self, x: usize, y: usize) -> u8 {
+        let i = 3 * (y * self.width + x);
+        if self.is_plain() {
+            pixel_difference(&self.image[i..i + 3], &self.background[i..i + 3])
+        } else {
+            pixel_difference(&self.image[i..i + 3], &self.background_at(x, y))
+        }
+    }
+
     /// Bilinear interpolation at (x, y) in the pixel-centre convention; `None` outside the
     /// image's pixel centres. (Reference for [`CachedDifference::sample`].)
     #[cfg(test)]
@@ -149,14 +197,10 @@ impl Difference<'_> {
             return None;
         }
         let (fx, fy) = ((x - x0 as f64) as f32, (y - y0 as f64) as f32);
-        let i = (y0 * self.width + x0) * 3;
-        let j = i + self.width * 3;
-        let (top_i, top_b) = (&self.image[i..i + 6], &self.background[i..i + 6]);
-        let (bot_i, bot_b) = (&self.image[j..j + 6], &self.background[j..j + 6]);
-        let a = f32::from(pixel_difference(&top_i[..3], &top_b[..3]));
-        let b = f32::from(pixel_difference(&top_i[3..], &top_b[3..]));
-        let c = f32::from(pixel_difference(&bot_i[..3], &bot_b[..3]));
-        let d = f32::from(pixel_difference(&bot_i[3..], &bot_b[3..]));
+        let a = f32::from(self.at(x0, y0));
+        let b = f32::from(self.at(x0 + 1, y0));
+        let c = f32::from(self.at(x0, y0 + 1));
+        let d = f32::from(self.at(x0 + 1, y0 + 1));
         let top = a + (b - a) * fx;
         let bottom = c + (d - c) * fx;
         Some(f64::from(top + (bottom - top) * fy))
@@ -199,6 +243,14 @@ impl<'a> CachedDifference<'a> {
         let d = &self.diff;
         let (x0, y0) = (bx * BLOCK, by * BLOCK);
         let (x1, y1) = ((x0 + BLOCK).min(d.width), (y0 + BLOCK).min(d.height));
+        if !d.is_plain() {
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    self.values[y * d.width + x] = d.at(x, y);
+                }
+            }
+            return;
+        }
         for y in y0..y1 {
             let row = y * d.width;
             let img = &d.image[(row + x0) * 3..(row + x1) * 3];
@@ -280,24 +332,35 @@ mod tests {
         let (w, h) = (40usize, 23usize);
         let img: Vec<u8> = (0..w * h * 3).map(|i| (i * 37 % 251) as u8).collect();
         let bg: Vec<u8> = (0..w * h * 3).map(|i| (i * 11 % 241) as u8).collect();
-        let diff = Difference {
-            image: &img,
-            background: &bg,
-            width: w,
-            height: h,
+        let plain = Difference::plain(&img, &bg, w, h);
+        let moved = Difference {
+            shift: [2, -1],
+            gain: [300, 256, 200],
+            ..plain
         };
-        let mut cache = CachedDifference::new(diff);
-        for k in 0..500 {
-            let (x, y) = ((k * 7 % 400) as f64 / 10.0, (k * 13 % 230) as f64 / 10.0);
-            let (a, b) = (diff.sample(x, y), cache.sample(x, y));
-            match (a, b) {
-                (Some(a), Some(b)) => assert!((a - b).abs() < 1e-3, "{x} {y}: {a} {b}"),
-                (None, None) => {}
-                _ => panic!("{x} {y}: {a:?} {b:?}"),
+        for diff in [plain, moved] {
+            let mut cache = CachedDifference::new(diff);
+            for k in 0..500 {
+                let (x, y) = ((k * 7 % 400) as f64 / 10.0, (k * 13 % 230) as f64 / 10.0);
+                let (a, b) = (diff.sample(x, y), cache.sample(x, y));
+                match (a, b) {
+                    (Some(a), Some(b)) => assert!((a - b).abs() < 1e-3, "{x} {y}: {a} {b}"),
+                    (None, None) => {}
+                    _ => panic!("{x} {y}: {a:?} {b:?}"),
+                }
             }
+            assert_eq!(cache.sample(-0.1, 3.0), None);
+            assert_eq!(cache.sample(39.0, 3.0), None);
         }
-        assert_eq!(cache.sample(-0.1, 3.0), None);
-        assert_eq!(cache.sample(39.0, 3.0), None);
+        // The moved background: pixel (5, 5) of the frame against (3, 6) of the background.
+        let i = 3 * (5 * w + 5);
+        let j = 3 * (6 * w + 3);
+        let scaled = [
+            ((u32::from(bg[j]) * 300 + 128) >> 8).min(255) as u8,
+            bg[j + 1],
+            ((u32::from(bg[j + 2]) * 200 + 128) >> 8) as u8,
+        ];
+        assert_eq!(moved.at(5, 5), pixel_difference(&img[i..i + 3], &scaled));
     }
 
     #[test]

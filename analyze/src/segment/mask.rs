@@ -34,6 +34,16 @@ pub(crate) fn coarse_difference(diff: &Difference<'_>, step: usize) -> (Grid, [u
     let mut grid = Grid::new(w, h);
     let mut hist = [0u32; 256];
     let half = step / 2;
+    if !diff.is_plain() {
+        for cy in 0..h {
+            for cx in 0..w {
+                let d = diff.at(cx * step + half, cy * step + half);
+                grid.data[cy * w + cx] = d;
+                hist[d as usize] += 1;
+            }
+        }
+        return (grid, hist);
+    }
     for cy in 0..h {
         let y = cy * step + half;
         let row_img = &diff.image[y * diff.width * 3..(y + 1) * diff.width * 3];

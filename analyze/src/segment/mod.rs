@@ -1,7 +1,8 @@
 //! Segmenting the robot's centerline in one camera frame ([`Segmenter::segment`]):
 //!
-//! 1. the difference from the background sampled on a coarse grid (`mask.rs`), Otsu's
-//!    threshold, a 3x3 closing, 8-connected components;
+//! 1. the background registered to the frame (exposure gain per channel, a whole-pixel shift
+//!    of up to a few pixels, `register.rs`); the difference from it sampled on a coarse grid
+//!    (`mask.rs`), Otsu's threshold, a 3x3 closing, 8-connected components;
 //! 2. the component holding the base ([`BaseHint`]), holes filled, thinned (Zhang–Suen with
 //!    lookup tables and a work list, `thin.rs`);
 //! 3. the longest geodesic path of the skeleton (spurs dropped), ordered base first
@@ -18,6 +19,7 @@ mod mask;
 mod overlay;
 mod path;
 mod refine;
+mod register;
 mod settings;
 mod thin;
 mod trace;
@@ -28,6 +30,7 @@ use serde::{Deserialize, Serialize};
 
 pub use background::{Background, MAX_MEDIAN_FRAMES};
 pub use overlay::overlay;
+pub use register::Registration;
 pub use settings::{SegmentSettings, Threshold};
 
 use crate::curve::{self, Point};
@@ -111,6 +114,10 @@ pub struct Segmentation {
     pub coarse_step_px: usize,
     /// Area of the robot's component (px, from the coarse grid).
     pub component_px: usize,
+    /// How the background was aligned to the frame before differencing (the identity when
+    /// the camera neither moved nor changed its exposure).
+    #[serde(default)]
+    pub registration: Registration,
     /// Time taken (ms).
     pub elapsed_ms: f64,
 }
@@ -129,6 +136,7 @@ impl Segmentation {
             threshold: 0,
             coarse_step_px: 0,
             component_px: 0,
+            registration: Registration::IDENTITY,
             elapsed_ms: 0.0,
         }
     }
@@ -185,11 +193,21 @@ impl Segmenter {
     fn run(&self, image: ImageRef<'_>, base: &BaseHint) -> Segmentation {
         let s = &self.settings;
         let (w, h) = (image.width as usize, image.height as usize);
+        let bg = self.background.image();
+        let mut registration = if s.register_gain || s.register_max_shift_px > 0 {
+            register::register(image, bg, s.register_max_shift_px)
+        } else {
+            Registration::IDENTITY
+        };
+        if !s.register_gain {
+            registration.gain = [1.0; 3];
+        }
         let diff = Difference {
-            image: image.data,
-            background: &self.background.image().data,
-            width: w,
-            height: h,
+            shift: registration.shift_px.map(i64::from),
+            gain: registration
+                .gain
+                .map(|g| (g * 256.0).round().clamp(0.0, 65_535.0) as u32),
+            ..Difference::plain(image.data, &bg.data, w, h)
         };
         let step = s.coarse_step_for(image.width);
         let (coarse, hist) = mask::coarse_difference(&diff, step);
@@ -204,6 +222,7 @@ impl Segmenter {
             threshold,
             coarse_step_px: step,
             component_px,
+            registration,
             ..Segmentation::failed(status, detail)
         };
         let mut bin = mask::binarize(&coarse, threshold);
@@ -306,6 +325,7 @@ impl Segmenter {
                     threshold,
                     coarse_step_px: step,
                     component_px,
+                    registration,
                     elapsed_ms: 0.0,
                 }
             }

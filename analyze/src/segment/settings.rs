@@ -53,6 +53,13 @@ pub struct SegmentSettings {
     pub max_half_width_px: f64,
     /// A centerline shorter than this (px) is reported as `too_short`. Default 8.
     pub min_length_px: f64,
+    /// Largest shift (px, each axis) of the background searched when registering it to a
+    /// frame (a camera that drifted between the background frames and the session); 0 turns
+    /// the shift search off. Default 4.
+    pub register_max_shift_px: u32,
+    /// Whether the background's exposure is matched to the frame's (per channel) before
+    /// differencing. Default true.
+    pub register_gain: bool,
 }
 
 impl Default for SegmentSettings {
@@ -69,6 +76,8 @@ impl Default for SegmentSettings {
             smoothing_px: 2.5,
             max_half_width_px: 0.0,
             min_length_px: 8.0,
+            register_max_shift_px: 4,
+            register_gain: true,
         }
     }
 }
@@ -101,6 +110,15 @@ impl SegmentSettings {
         }
         if self.coarse_step_px > 16 {
             return Err(bad("coarse_step_px", "must be 0 (auto) or 1..=16".into()));
+        }
+        if self.register_max_shift_px > 32 {
+            return Err(bad(
+                "register_max_shift_px",
+                format!(
+                    "must be 0 (off) or 1..=32, got {}",
+                    self.register_max_shift_px
+                ),
+            ));
         }
         let positive = [
             ("spacing_px", self.spacing_px),

@@ -1,0 +1,275 @@
+//! Registering the background to a frame before differencing: a per-channel exposure gain (the
+//! median ratio of frame to background over a sparse grid, which the robot, covering a small
+//! part of the image, does not move) and then the whole-pixel shift, within
+//! ±[`crate::SegmentSettings::register_max_shift_px`], that minimises the truncated absolute
+//! difference over the grid (every shift on a grid twice as sparse, the best few on the full
+//! one) (each sample's contribution capped, so the robot's pixels count as
+//! a constant whatever the shift). A shift must beat no shift by [`SHIFT_MARGIN`] of its cost
+//! to be taken, so a flat background, where every shift costs the same, stays where it is.
+//! Real cameras drift and auto-expose between the background frames and the session; the
+//! bench's do not, and their registration is the identity.
+
+use serde::{Deserialize, Serialize};
+
+use crate::image_io::{ImageRef, RgbImage};
+
+/// About this many grid samples are used (the grid's step follows from the image's size).
+const SAMPLES: usize = 4_000;
+/// Channel values below this are left out of the gain (their ratio is noise).
+const DARK: u8 = 24;
+/// A sample's contribution to the shift's cost is capped here (sum of three channels).
+const CAP: u32 = 60;
+/// A shift is taken only if it costs at most `1 - SHIFT_MARGIN` of no shift.
+pub const SHIFT_MARGIN: f64 = 0.05;
+/// Shifts that are best on the sparse grid and evaluated again on the full one.
+const REFINED: usize = 4;
+/// Gains within this of 1 are treated as 1.
+const GAIN_TOLERANCE: f64 = 0.01;
+
+/// How the background was aligned to a frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Registration {
+    /// The background's content moved by this (px, x right, y down) to match the frame.
+    pub shift_px: [i32; 2],
+    /// Per channel (R, G, B), the frame's brightness over the background's.
+    pub gain: [f64; 3],
+}
+
+impl Default for Registration {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl Registration {
+    /// No shift, unit gain.
+    pub const IDENTITY: Registration = Registration {
+        shift_px: [0, 0],
+        gain: [1.0; 3],
+    };
+
+    /// Whether the background is used as it is.
+    pub fn is_identity(&self) -> bool {
+        self.shift_px == [0, 0] && self.gain == [1.0; 3]
+    }
+}
+
+/// The grid step giving about [`SAMPLES`] samples of a `width` x `height` image.
+fn grid_step(width: usize, height: usize) -> usize {
+    (((width * height) as f64 / SAMPLES as f64).sqrt().floor() as usize).max(1)
+}
+
+/// The per-channel median of `frame / background` over the grid, each snapped to 1 when within
+/// [`GAIN_TOLERANCE`]; 1 for a channel without enough bright samples.
+fn gain(frame: &[u8], background: &[u8], width: usize, height: usize) -> [f64; 3] {
+    let step = grid_step(width, height);
+    let mut ratios: [Vec<f32>; 3] = Default::default();
+    for y in (0..height).step_by(step) {
+        for x in (0..width).step_by(step) {
+            let i = 3 * (y * width + x);
+            for (c, r) in ratios.iter_mut().enumerate() {
+                let (f, b) = (frame[i + c], background[i + c]);
+                if f >= DARK && b >= DARK && f < 255 && b < 255 {
+                    r.push(f32::from(f) / f32::from(b));
+                }
+            }
+        }
+    }
+    ratios.map(|mut r| {
+        if r.len() < 100 {
+            return 1.0;
+        }
+        let mid = r.len() / 2;
+        let (_, m, _) = r.select_nth_unstable_by(mid, f32::total_cmp);
+        let g = f64::from(*m);
+        if (g - 1.0).abs() <= GAIN_TOLERANCE {
+            1.0
+        } else {
+            g
+        }
+    })
+}
+
+/// The truncated L1 cost of matching `frame` with the background moved by `(dx, dy)` and scaled
+/// by `gain`, over the grid (inside the margin `m` that every shift keeps in the image).
+#[allow(clippy::too_many_arguments)]
+fn cost(
+    frame: &[u8],
+    background: &[u8],
+    width: usize,
+    height: usize,
+    gain: &[f64; 3],
+    (dx, dy): (i32, i32),
+    m: usize,
+    step: usize,
+) -> u64 {
+    let g = gain.map(|g| (g * 256.0).round() as u32);
+    let mut total = 0u64;
+    for y in (m..height - m).step_by(step) {
+        let sy = (y as i64 - i64::from(dy)) as usize;
+        for x in (m..width - m).step_by(step) {
+            let sx = (x as i64 - i64::from(dx)) as usize;
+            let i = 3 * (y * width + x);
+            let j = 3 * (sy * width + sx);
+            let mut d = 0u32;
+            for c in 0..3 {
+                let b = (u32::from(background[j + c]) * g[c] + 128) >> 8;
+                d += u32::from(frame[i + c]).abs_diff(b.min(255));
+            }
+            total += u64::from(d.min(CAP));
+        }
+    }
+    total
+}
+
+/// The registration of `background` to `frame` (same size), shifts within ±`max_shift_px`.
+pub fn register(frame: ImageRef<'_>, background: &RgbImage, max_shift_px: u32) -> Registration {
+    let (w, h) = (frame.width as usize, frame.height as usize);
+    let gain = gain(frame.data, &background.data, w, h);
+    let s = max_shift_px as i32;
+    let m = max_shift_px as usize;
+    if s == 0 || w <= 2 * m + 1 || h <= 2 * m + 1 {
+        return Registration {
+            shift_px: [0, 0],
+            gain,
+        };
+    }
+    // Every shift on a grid twice as sparse, then the few best and no shift on the full grid.
+    let step = grid_step(w, h);
+    let at = |d, step| cost(frame.data, &background.data, w, h, &gain, d, m, step);
+    let mut coarse: Vec<((i32, i32), u64)> = (-s..=s)
+        .flat_map(|dy| (-s..=s).map(move |dx| (dx, dy)))
+        .map(|d| (d, at(d, 2 * step)))
+        .collect();
+    coarse.sort_by_key(|&((dx, dy), c)| (c, dx.abs() + dy.abs()));
+    let unshifted = at((0, 0), step);
+    let mut best: ((i32, i32), u64) = ((0, 0), unshifted);
+    for &(d, _) in coarse.iter().take(REFINED) {
+        if d == (0, 0) {
+            continue;
+        }
+        let c = at(d, step);
+        let closer = d.0.abs() + d.1.abs() < best.0.0.abs() + best.0.1.abs();
+        if c < best.1 || (c == best.1 && closer) {
+            best = (d, c);
+        }
+    }
+    let shift = if (best.1 as f64) <= (1.0 - SHIFT_MARGIN) * unshifted as f64 {
+        best.0
+    } else {
+        (0, 0)
+    };
+    Registration {
+        shift_px: [shift.0, shift.1],
+        gain,
+    }
+}
+
+/// `background` moved by the registration's shift (edges repeated) and scaled by its gain (the
+/// segmentation samples the same lazily, through its difference sampler).
+#[cfg(test)]
+pub fn apply(background: &RgbImage, r: &Registration) -> Vec<u8> {
+    let (w, h) = (background.width as i64, background.height as i64);
+    let g = r.gain.map(|g| (g * 256.0).round() as u32);
+    let [dx, dy] = r.shift_px.map(i64::from);
+    let mut out = vec![0u8; background.data.len()];
+    for y in 0..h {
+        let sy = (y - dy).clamp(0, h - 1);
+        for x in 0..w {
+            let sx = (x - dx).clamp(0, w - 1);
+            let (i, j) = ((3 * (y * w + x)) as usize, (3 * (sy * w + sx)) as usize);
+            for c in 0..3 {
+                let v = (u32::from(background.data[j + c]) * g[c] + 128) >> 8;
+                out[i + c] = v.min(255) as u8;
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A textured image: smooth blobs and sharp lines, different per channel.
+    fn texture(w: usize, h: usize) -> RgbImage {
+        let mut data = vec![0u8; w * h * 3];
+        for y in 0..h {
+            for x in 0..w {
+                let (fx, fy) = (x as f64, y as f64);
+                let base = 120.0 + 40.0 * (fx / 13.0).sin() * (fy / 17.0).cos();
+                let line = if (x + 2 * y) % 37 < 2 { -60.0 } else { 0.0 };
+                let i = 3 * (y * w + x);
+                data[i] = (base + line).clamp(0.0, 255.0) as u8;
+                data[i + 1] = (base * 0.8 + line + 10.0).clamp(0.0, 255.0) as u8;
+                data[i + 2] = (base * 0.6 + line + 30.0).clamp(0.0, 255.0) as u8;
+            }
+        }
+        RgbImage {
+            width: w as u32,
+            height: h as u32,
+            data,
+        }
+    }
+
+    #[test]
+    fn a_shift_and_a_gain_are_recovered_and_undone() {
+        let bg = texture(200, 120);
+        for (shift, gain) in [([2, -3], 1.15), ([-4, 1], 0.9), ([0, 0], 1.0)] {
+            let truth = Registration {
+                shift_px: shift,
+                gain: [gain; 3],
+            };
+            let mut frame = apply(&bg, &truth);
+            // A dark "robot" across a fifth of the frame does not move the estimate.
+            for y in 50..60 {
+                for x in 20..180 {
+                    frame[3 * (y * 200 + x)..3 * (y * 200 + x) + 3].copy_from_slice(&[20, 20, 20]);
+                }
+            }
+            let view = ImageRef::new(200, 120, &frame).unwrap();
+            let r = register(view, &bg, 4);
+            assert_eq!(r.shift_px, shift, "{r:?}");
+            for g in r.gain {
+                assert!((g - gain).abs() < 0.02, "{r:?}");
+            }
+            assert_eq!(r.is_identity(), shift == [0, 0] && gain == 1.0);
+            // The aligned background matches the frame away from the robot and the edges.
+            let aligned = apply(&bg, &r);
+            let (mut worst, mut n) = (0u8, 0);
+            for y in 8..112 {
+                for x in 8..192 {
+                    if (48..62).contains(&y) {
+                        continue;
+                    }
+                    let i = 3 * (y * 200 + x);
+                    for c in 0..3 {
+                        worst = worst.max(frame[i + c].abs_diff(aligned[i + c]));
+                    }
+                    n += 1;
+                }
+            }
+            assert!(n > 10_000 && worst <= 5, "{shift:?} {gain}: {worst}");
+        }
+    }
+
+    #[test]
+    fn a_flat_background_is_not_shifted_and_no_shift_is_the_identity() {
+        let flat = RgbImage {
+            width: 100,
+            height: 80,
+            data: vec![128; 100 * 80 * 3],
+        };
+        let view = ImageRef::new(100, 80, &flat.data).unwrap();
+        let r = register(view, &flat, 4);
+        assert!(r.is_identity(), "{r:?}");
+        assert_eq!(apply(&flat, &Registration::IDENTITY), flat.data);
+        // Registration disabled: only the gain.
+        let bright: Vec<u8> = flat.data.iter().map(|&v| v + 26).collect();
+        let view = ImageRef::new(100, 80, &bright).unwrap();
+        let r = register(view, &flat, 0);
+        assert_eq!(r.shift_px, [0, 0]);
+        assert!((r.gain[0] - 154.0 / 128.0).abs() < 1e-6, "{r:?}");
+    }
+}
