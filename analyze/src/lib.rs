@@ -70,6 +70,7 @@ pub use calibrate::{
 pub use error::{AnalyzeError, Result};
 pub use image_io::{ImageRef, RgbImage};
 pub use segment::{
-    Background, BaseHint, SegmentSettings, SegmentStatus, Segmentation, Segmenter, Threshold,
+    Background, BaseChoice, BaseHint, SegmentSettings, SegmentStatus, Segmentation, Segmenter,
+    Threshold,
 };
 pub use session::{BaseSource, CameraSegmentation, FrameSegmentation, Session};

@@ -111,3 +111,35 @@ fn a_moved_and_brightened_camera_is_registered() {
         );
     }
 }
+
+/// No base given and a dark object at the left border: the thinnest of the largest components
+/// is taken for the robot (a blob larger than the robot used to be, on 8 of 100 sweep cases),
+/// and the whole robot traced on every one of 6 random configurations (fixed seed).
+#[test]
+fn without_a_base_a_dark_blob_at_the_border_is_not_the_robot() {
+    use ctr_analyze::{BaseChoice, SegmentSettings, Segmenter};
+    let cams = [
+        camera(CameraView::Yz, 640, 360, 80, 21),
+        camera(CameraView::Xz, 640, 360, 80, 21),
+    ];
+    let mut rng = ctr_rng::Rng::new(14, 0);
+    for k in 0..6 {
+        let l3 = rng.range(10.0, 40.0);
+        let (d2, d1) = (rng.range(6.0, 20.0), rng.range(6.0, 20.0));
+        let a: [f64; 3] = std::array::from_fn(|_| rng.range(-3.1, 3.1));
+        let q = [l3 + d2 + d1, l3 + d2, l3, a[0], a[1], a[2]];
+        let case = hard_case(Hard::DarkBorderObject, &cams[k % 2], &q, 200 + k as u64);
+        let seg = Segmenter::new(case.background.unwrap(), SegmentSettings::default()).unwrap();
+        let s = seg.segment(case.frame.view(), &case.hint);
+        assert!(s.is_ok(), "{k} {q:?}: {:?}", s.status);
+        assert_eq!(s.base_choice, BaseChoice::LeftEdgeThinnest);
+        let line = crate::common::max_distance(&s.centerline, &case.truth);
+        let end = case.truth.last().unwrap();
+        let tip = s.tip.unwrap();
+        let tip_error = (tip[0] - end[0]).hypot(tip[1] - end[1]);
+        assert!(
+            line <= 2.0 && tip_error <= 5.0,
+            "{k} {q:?}: {line} px, tip {tip_error} px"
+        );
+    }
+}

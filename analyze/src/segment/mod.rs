@@ -3,8 +3,9 @@
 //! 1. the background registered to the frame (exposure gain per channel, a whole-pixel shift
 //!    of up to a few pixels, `register.rs`); the difference from it sampled on a coarse grid
 //!    (`mask.rs`), Otsu's threshold, a 3x3 closing, 8-connected components;
-//! 2. the component holding the base ([`BaseHint`]), holes filled, thinned (Zhang–Suen with
-//!    lookup tables and a work list, `thin.rs`);
+//! 2. the component holding the base ([`BaseHint`]; without a base, the thinnest of the
+//!    largest), holes filled, thinned (Zhang–Suen with lookup tables and a work list,
+//!    `thin.rs`);
 //! 3. the longest geodesic path of the skeleton (spurs dropped), ordered base first
 //!    (`path.rs`);
 //! 4. at full resolution, twice: probes across the smoothed path place the centre between the
@@ -38,12 +39,20 @@ use crate::error::Result;
 use crate::image_io::ImageRef;
 use background::Difference;
 
+/// A component's skeleton: the origin of its grid (coarse px) and its longest path.
+type Skeleton = ([usize; 2], Vec<(usize, usize)>);
+
+/// Components whose skeletons are compared when the base is not given
+/// ([`BaseHint::LeftEdge`]).
+const LEFT_EDGE_CANDIDATES: usize = 4;
+
 /// Where the robot's base is in the image.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum BaseHint {
-    /// Not known: the robot enters from the image's left edge, as on the bench. The largest
-    /// foreground component is the robot, and its end nearer the left edge comes first; the
-    /// centerline is not cut (it starts where the tube leaves the insertion guide).
+    /// Not known: the robot enters from the image's left edge, as on the bench. Of the four
+    /// largest foreground components, the thinnest (least area per length of skeleton) is
+    /// the robot, and its end nearer the left edge comes first; the centerline is not cut (it
+    /// starts where the tube leaves the insertion guide).
     LeftEdge,
     /// The base (the insertion point, `s = 0`) at pixel `(x, y)`, and the image direction the
     /// robot leaves it in, if known. The robot is the component nearest the base (within
@@ -57,6 +66,19 @@ pub enum BaseHint {
         /// The direction of the robot's base tangent in the image (need not be unit).
         direction: Option<[f64; 2]>,
     },
+}
+
+/// How the robot's base was found.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BaseChoice {
+    /// Given ([`BaseHint::Pixel`]: `--base`, or the insertion point through the calibration):
+    /// the robot is the component nearest it.
+    #[default]
+    Given,
+    /// Not given ([`BaseHint::LeftEdge`]): the thinnest of the largest components, base at its
+    /// end nearer the left edge.
+    LeftEdgeThinnest,
 }
 
 /// How the segmentation of a frame ended.
@@ -118,6 +140,9 @@ pub struct Segmentation {
     /// the camera neither moved nor changed its exposure).
     #[serde(default)]
     pub registration: Registration,
+    /// How the base was found.
+    #[serde(default)]
+    pub base_choice: BaseChoice,
     /// Time taken (ms).
     pub elapsed_ms: f64,
 }
@@ -137,6 +162,7 @@ impl Segmentation {
             coarse_step_px: 0,
             component_px: 0,
             registration: Registration::IDENTITY,
+            base_choice: BaseChoice::Given,
             elapsed_ms: 0.0,
         }
     }
@@ -218,11 +244,16 @@ impl Segmenter {
                 as u8,
             Threshold::Fixed(t) => t,
         };
+        let base_choice = match base {
+            BaseHint::LeftEdge => BaseChoice::LeftEdgeThinnest,
+            BaseHint::Pixel { .. } => BaseChoice::Given,
+        };
         let fail = |status, detail: &str, component_px| Segmentation {
             threshold,
             coarse_step_px: step,
             component_px,
             registration,
+            base_choice,
             ..Segmentation::failed(status, detail)
         };
         let mut bin = mask::binarize(&coarse, threshold);
@@ -232,8 +263,49 @@ impl Segmenter {
         let half = (step / 2) as f64;
         let min_area = (s.min_area_fraction * (w * h) as f64 / (stepf * stepf)).max(3.0);
         let large = comps.iter().filter(|c| c.area as f64 >= min_area);
+        // The component's skeleton: its grid (thinned), the grid's origin and the longest path.
+        let skeleton = |comp: &mask::Component| {
+            let (mut grid, origin) = mask::extract(&labels, bin.w, comp);
+            thin::thin(&mut grid);
+            let hint = match base {
+                BaseHint::LeftEdge => [-1e9, grid.h as f64 / 2.0],
+                BaseHint::Pixel { x, y, .. } => [
+                    (x - half) / stepf - origin[0] as f64 + 1.0,
+                    (y - half) / stepf - origin[1] as f64 + 1.0,
+                ],
+            };
+            let path = path::longest_path(&grid, hint);
+            (origin, path)
+        };
+        let mut skeletons: Vec<(mask::Component, Skeleton)> = Vec::new();
         let chosen = match base {
-            BaseHint::LeftEdge => large.max_by_key(|c| c.area).copied(),
+            BaseHint::LeftEdge => {
+                // The robot is thin: of the largest few components, the one whose area per
+                // length of skeleton (its mean width) is least, so that a dark blob (a shadow
+                // at the image border) does not pass for it.
+                let mut candidates: Vec<mask::Component> = large.copied().collect();
+                candidates.sort_by_key(|c| std::cmp::Reverse(c.area));
+                candidates.truncate(LEFT_EDGE_CANDIDATES);
+                let mut best: Option<(f64, usize)> = None;
+                for (k, comp) in candidates.iter().enumerate() {
+                    let sk = skeleton(comp);
+                    let length: f64 =
+                        sk.1.windows(2)
+                            .map(|w| {
+                                let dx = w[1].0 as f64 - w[0].0 as f64;
+                                let dy = w[1].1 as f64 - w[0].1 as f64;
+                                dx.hypot(dy)
+                            })
+                            .sum::<f64>()
+                            + 1.0;
+                    let width = comp.area as f64 / length;
+                    if best.is_none_or(|(b, _)| width < b) {
+                        best = Some((width, k));
+                    }
+                    skeletons.push((*comp, sk));
+                }
+                best.map(|(_, k)| candidates[k])
+            }
             BaseHint::Pixel { x, y, .. } => {
                 let b = [(x - half) / stepf, (y - half) / stepf];
                 let mut nearest = vec![f64::INFINITY; comps.len() + 1];
@@ -260,16 +332,10 @@ impl Segmenter {
             );
         };
         let component_px = comp.area * step * step;
-        let (mut grid, origin) = mask::extract(&labels, bin.w, &comp);
-        thin::thin(&mut grid);
-        let hint = match base {
-            BaseHint::LeftEdge => [-1e9, grid.h as f64 / 2.0],
-            BaseHint::Pixel { x, y, .. } => [
-                (x - half) / stepf - origin[0] as f64 + 1.0,
-                (y - half) / stepf - origin[1] as f64 + 1.0,
-            ],
+        let (origin, path) = match skeletons.into_iter().find(|(c, _)| c.label == comp.label) {
+            Some((_, sk)) => sk,
+            None => skeleton(&comp),
         };
-        let path = path::longest_path(&grid, hint);
         let mut points: Vec<Point> = path
             .iter()
             .map(|&(gx, gy)| {
@@ -326,6 +392,7 @@ impl Segmenter {
                     coarse_step_px: step,
                     component_px,
                     registration,
+                    base_choice,
                     elapsed_ms: 0.0,
                 }
             }

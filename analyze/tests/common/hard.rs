@@ -14,6 +14,7 @@
 use ctr_analyze::{Background, BaseHint, RgbImage};
 use ctr_bench::{RgbFrame, Scene, SimCamera};
 use ctr_rng::Rng;
+use nalgebra::Vector3;
 
 use crate::common::{base_hint, robot, truth};
 
@@ -37,7 +38,7 @@ pub enum Hard {
     ShiftedBackground,
     /// No background frames.
     NoBackground,
-    /// A dark object at the left border in the frame, and no base given.
+    /// A dark object at the left border in the frame, apart from the robot, and no base given.
     DarkBorderObject,
 }
 
@@ -387,8 +388,43 @@ pub fn hard_case(mode: Hard, cam: &SimCamera, q: &[f64; 6], seed: u64) -> HardCa
         }
         Hard::NoBackground => with_background = false,
         Hard::DarkBorderObject => {
-            let cy = rng.range(0.2, 0.8) * f64::from(frame.height);
+            // Without a base the centerline is not cut at the insertion point: it starts where
+            // the tube leaves the guide, so the truth runs back along the base's straight part
+            // (s < 0, along -z) as far as the image shows it.
+            let behind_base: Vec<[f64; 2]> = (1..=160)
+                .rev()
+                .filter_map(|k| {
+                    let p = Vector3::new(0.0, 0.0, -0.5 * f64::from(k));
+                    cam.model.project_mm(&p).map(|(x, y)| [x, y])
+                })
+                .filter(|p| {
+                    p[0] >= 0.0
+                        && p[1] >= 0.0
+                        && p[0] < f64::from(frame.width)
+                        && p[1] < f64::from(frame.height)
+                })
+                .collect();
+            line.splice(0..0, behind_base);
+            // Apart from the robot (a shadow of something else): above or below its base, at
+            // least 25 px clear of the tube's first 60 px.
             let (rx, ry) = (rng.range(20.0, 40.0), rng.range(30.0, 60.0));
+            let near: Vec<f64> = line
+                .iter()
+                .filter(|p| p[0] < rx + 60.0)
+                .map(|p| p[1])
+                .collect();
+            let (lo, hi) = near
+                .iter()
+                .fold((f64::MAX, f64::MIN), |a, &y| (a.0.min(y), a.1.max(y)));
+            let height = f64::from(frame.height);
+            let above = lo - 25.0 - ry;
+            let below = hi + 25.0 + ry;
+            let cy = if above > ry && (rng.uniform() < 0.5 || below > height - ry) {
+                above - rng.range(0.0, (above - ry).min(40.0))
+            } else {
+                below + rng.range(0.0, (height - ry - below).clamp(0.0, 40.0))
+            };
+
             let blob = |c: &mut Canvas| {
                 for y in (cy - ry) as i64..=(cy + ry) as i64 {
                     for x in 0..=rx as i64 {
