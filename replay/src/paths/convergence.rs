@@ -27,10 +27,8 @@ pub type GridRow = (f64, Vec<BinBounds>);
 pub struct Convergence<'a> {
     /// The workspaces, fewest samples first.
     pub workspaces: &'a [Workspace],
-    /// Global index (`⌊z / bin_mm⌋`) of the lowest bin of any of them.
-    first_bin: i64,
-    /// Bins from the lowest to the highest of any of them.
-    bins: usize,
+    /// Per bin of the shared grid, from the lowest bin of any of them to the highest.
+    rows: Vec<GridRow>,
 }
 
 /// How much the bounds moved from one sample count to the next.
@@ -70,52 +68,64 @@ impl<'a> Convergence<'a> {
             return Err(ReplayError::Paths("no workspaces to compare".into()));
         };
         let h = first.bin_mm;
-        let mut lo = i64::MAX;
-        let mut hi = i64::MIN;
-        for ws in workspaces {
-            if ws.bin_mm != h {
-                return Err(ReplayError::Paths(format!(
-                    "workspaces with bins of {h} and {} mm cannot be compared",
-                    ws.bin_mm
-                )));
-            }
-            let start = grid_index(ws.z0_mm, h)?;
-            lo = lo.min(start);
-            hi = hi.max(start + ws.bins() as i64 - 1);
+        if let Some(ws) = workspaces.iter().find(|ws| ws.bin_mm != h) {
+            return Err(ReplayError::Paths(format!(
+                "workspaces with bins of {h} and {} mm cannot be compared",
+                ws.bin_mm
+            )));
         }
-        Ok(Self {
-            workspaces,
-            first_bin: lo,
-            bins: (hi - lo + 1).max(0) as usize,
-        })
-    }
-
-    /// Bin `g` of the shared grid in workspace `ws`: `(tips, inner, outer)`, `None` where it
-    /// has no tips or does not reach.
-    fn bin(&self, ws: &Workspace, g: usize) -> BinBounds {
-        let start = grid_index(ws.z0_mm, ws.bin_mm).ok()?;
-        let k = usize::try_from(self.first_bin + g as i64 - start).ok()?;
-        let tips = *ws.tips.get(k)?;
-        (tips > 0).then(|| (tips, ws.inner_mm[k], ws.outer_mm[k]))
-    }
-
-    /// The lower edge of bin `g` of the shared grid (mm).
-    fn z_lo_mm(&self, g: usize) -> f64 {
-        (self.first_bin + g as i64) as f64 * self.bin_mm()
+        // Bin `g` of the shared grid is bin `g - start` of a workspace starting at `start`.
+        let starts: Vec<i64> = workspaces
+            .iter()
+            .map(|ws| grid_index(ws.z0_mm, h))
+            .collect::<Result<_>>()?;
+        let lo = starts.iter().copied().min().unwrap_or(0);
+        let hi = workspaces
+            .iter()
+            .zip(&starts)
+            .map(|(ws, start)| start + ws.bins() as i64 - 1)
+            .max()
+            .unwrap_or(lo);
+        let rows = (lo..=hi)
+            .map(|g| {
+                let per = workspaces
+                    .iter()
+                    .zip(&starts)
+                    .map(|(ws, start)| {
+                        let k = usize::try_from(g - start).ok()?;
+                        let tips = *ws.tips.get(k)?;
+                        (tips > 0).then(|| (tips, ws.inner_mm[k], ws.outer_mm[k]))
+                    })
+                    .collect();
+                (g as f64 * h, per)
+            })
+            .collect();
+        Ok(Self { workspaces, rows })
     }
 
     fn bin_mm(&self) -> f64 {
         self.workspaces[0].bin_mm
     }
 
-    /// Per bin of the shared grid, `(z_lo, [(tips, inner, outer) per workspace])`.
-    pub fn rows(&self) -> Vec<GridRow> {
-        (0..self.bins)
-            .map(|g| {
-                let per = self.workspaces.iter().map(|ws| self.bin(ws, g)).collect();
-                (self.z_lo_mm(g), per)
-            })
-            .collect()
+    /// Per bin of the shared grid, `(z_lo, [(tips, inner, outer) per workspace])`; a bound is
+    /// `None` where that workspace has no tips in the bin or does not reach it.
+    pub fn rows(&self) -> &[GridRow] {
+        &self.rows
+    }
+
+    /// Per bin, `(z_lo, (|Δ inner|, |Δ outer|))` from workspace `i - 1` to workspace `i`, where
+    /// both hold at least [`SPARSE_BIN_TIPS`] tips in the bin (`None` elsewhere: a sparse bin's
+    /// bounds rest on a handful of tips and jump as the first tips at a new height arrive).
+    pub fn compared(&self, i: usize) -> impl Iterator<Item = (f64, Option<(f64, f64)>)> + '_ {
+        self.rows.iter().map(move |(z, per)| {
+            let d = match (per[i - 1], per[i]) {
+                (Some(a), Some(b)) if a.0 >= SPARSE_BIN_TIPS && b.0 >= SPARSE_BIN_TIPS => {
+                    Some(((b.1 - a.1).abs(), (b.2 - a.2).abs()))
+                }
+                _ => None,
+            };
+            (*z, d)
+        })
     }
 }
 
@@ -160,11 +170,9 @@ pub fn convergence_table(c: &Convergence<'_>) -> Table {
     table
 }
 
-/// The shift of the bounds between each pair of successive workspaces, over the bins with at
-/// least [`SPARSE_BIN_TIPS`] tips in both (a sparse bin's bounds rest on a handful of tips and
-/// jump as the first tips at a new height arrive), bins over `tolerance_mm` counted.
+/// The shift of the bounds between each pair of successive workspaces, over the bins
+/// [`Convergence::compared`] compares, bins over `tolerance_mm` counted.
 pub fn shifts(c: &Convergence<'_>, tolerance_mm: f64) -> Vec<Shift> {
-    let rows = c.rows();
     (1..c.workspaces.len())
         .map(|i| {
             let mut s = Shift {
@@ -179,23 +187,18 @@ pub fn shifts(c: &Convergence<'_>, tolerance_mm: f64) -> Vec<Shift> {
                 inner_bins_over_tolerance: 0,
                 tolerance_mm,
             };
-            for (z, per) in &rows {
-                let (Some(a), Some(b)) = (per[i - 1], per[i]) else {
+            for (z, d) in c.compared(i) {
+                let Some((d_inner, d_outer)) = d else {
                     continue;
                 };
-                if a.0 < SPARSE_BIN_TIPS || b.0 < SPARSE_BIN_TIPS {
-                    continue;
-                }
                 s.bins_compared += 1;
-                let d_outer = (b.2 - a.2).abs();
-                let d_inner = (b.1 - a.1).abs();
                 if d_outer > s.max_outer_shift_mm || s.max_outer_shift_z_mm.is_nan() {
                     s.max_outer_shift_mm = d_outer;
-                    s.max_outer_shift_z_mm = *z;
+                    s.max_outer_shift_z_mm = z;
                 }
                 if d_inner > s.max_inner_shift_mm || s.max_inner_shift_z_mm.is_nan() {
                     s.max_inner_shift_mm = d_inner;
-                    s.max_inner_shift_z_mm = *z;
+                    s.max_inner_shift_z_mm = z;
                 }
                 s.outer_bins_over_tolerance += usize::from(d_outer > tolerance_mm);
                 s.inner_bins_over_tolerance += usize::from(d_inner > tolerance_mm);

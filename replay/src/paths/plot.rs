@@ -13,7 +13,6 @@ use ctr_figures::plotters::prelude::*;
 use ctr_figures::{DrawResult, Figure, FigureError, Symbol, txt};
 
 use super::convergence::Convergence;
-use super::workspace::SPARSE_BIN_TIPS;
 use crate::error::{ReplayError, Result};
 
 /// Size of the figure (px).
@@ -124,26 +123,14 @@ impl Figure for WorkspaceFigure<'_> {
         }
 
         // Right: the outer bound's shift from the previous count, where both are dense.
-        let mut shift_bins: Vec<Vec<(f64, Option<f64>)>> = Vec::new();
-        let mut shift_max: f64 = 0.0;
-        for i in 1..n {
-            let bins: Vec<(f64, Option<f64>)> = rows
-                .iter()
-                .map(|(z, per)| {
-                    let d = match (per[i - 1], per[i]) {
-                        (Some(a), Some(b)) if a.0 >= SPARSE_BIN_TIPS && b.0 >= SPARSE_BIN_TIPS => {
-                            Some((b.2 - a.2).abs())
-                        }
-                        _ => None,
-                    };
-                    if let Some(d) = d {
-                        shift_max = shift_max.max(d);
-                    }
-                    (*z, d)
-                })
-                .collect();
-            shift_bins.push(bins);
-        }
+        let shift_bins: Vec<Vec<(f64, Option<f64>)>> = (1..n)
+            .map(|i| c.compared(i).map(|(z, d)| (z, d.map(|d| d.1))).collect())
+            .collect();
+        let shift_max = shift_bins
+            .iter()
+            .flatten()
+            .filter_map(|b| b.1)
+            .fold(0.0, f64::max);
         let mut chart = chart_2d(
             &right,
             Some("Outer bound: shift from the previous count"),

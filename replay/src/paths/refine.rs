@@ -14,6 +14,7 @@
 use ctr_robot::{JointLimits, Model};
 use rayon::prelude::*;
 
+use super::workspace::Workspace;
 use ctr_rng::Rng;
 
 /// First random stream of the search (the sampling uses streams `0..chunks`).
@@ -141,31 +142,32 @@ pub fn refine_bin(
     }
 }
 
-/// Refine `inner` and `outer` of every bin with tips (bin `k` is `[z0 + k h, z0 + (k+1) h)`):
+/// Refine the inner and outer bound of every bin of `ws` with tips (bin `k` is
+/// `[z0 + k h, z0 + (k+1) h)`; `extremes` are the sampled extremes per bin):
 /// first each bin from the sampled extremes of the bin and its neighbours (in parallel), then
 /// two sweeps up the bins and down again, each bin starting from the best configuration of the bin
 /// before it (the edge of the workspace changes little from one bin to the next, so a good
 /// configuration for one bin leads to one for the next). Every bin and pass has its own random
 /// stream of `seed`, so the result does not depend on the thread count.
-#[allow(clippy::too_many_arguments)]
 pub fn refine_bounds(
     model: &Model,
     limits: &JointLimits,
-    z0_mm: f64,
-    bin_mm: f64,
-    tips: &[u32],
-    inner: &mut [f64],
-    outer: &mut [f64],
+    ws: &mut Workspace,
     extremes: &[(Option<Extreme>, Option<Extreme>)],
     steps: u32,
     seed: u64,
 ) {
+    let (z0_mm, bin_mm) = (ws.z0_mm, ws.bin_mm);
+    let tips = &ws.tips;
     let bins = tips.len();
     if steps == 0 || bins == 0 {
         return;
     }
     let z_range = |k: usize| (z0_mm + k as f64 * bin_mm, z0_mm + (k + 1) as f64 * bin_mm);
-    for (bound, values) in [(Bound::Inner, &mut *inner), (Bound::Outer, &mut *outer)] {
+    for (bound, values) in [
+        (Bound::Inner, &mut ws.inner_mm),
+        (Bound::Outer, &mut ws.outer_mm),
+    ] {
         let side = |e: &(Option<Extreme>, Option<Extreme>)| match bound {
             Bound::Inner => e.0.as_ref().map(|x| x.q.clone()),
             Bound::Outer => e.1.as_ref().map(|x| x.q.clone()),

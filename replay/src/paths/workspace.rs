@@ -57,7 +57,7 @@ use ctr_robot::{JointLimits, KinematicsSettings, Model, TubeSet};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::refine::{Bound, Extreme, refine_bounds};
+use super::refine::{Bound, Extreme, admissible, refine_bounds};
 use crate::error::{ReplayError, Result};
 use ctr_rng::Rng;
 
@@ -196,8 +196,7 @@ impl Workspace {
             merge_extremes(&mut extremes, part.extremes);
         }
         let fingerprint = Self::fingerprint_of(tube_set, limits, settings);
-        let mut ws = tabulate(&tips, h, fingerprint)?;
-        ws.settings = *settings;
+        let mut ws = tabulate(&tips, settings, fingerprint)?;
         // Bin k of the workspace is grid bin first + k.
         let first = (ws.z0_mm / h).round() as i64;
         let per_bin: Vec<(Option<Extreme>, Option<Extreme>)> = (0..ws.bins())
@@ -206,11 +205,7 @@ impl Workspace {
         refine_bounds(
             &model,
             limits,
-            ws.z0_mm,
-            h,
-            &ws.tips,
-            &mut ws.inner_mm,
-            &mut ws.outer_mm,
+            &mut ws,
             &per_bin,
             settings.refine_steps,
             settings.seed,
@@ -458,7 +453,8 @@ fn sample_joints(rng: &mut Rng, limits: &JointLimits, boxed: &[(f64, f64)]) -> R
         for (l, &(lo, hi)) in q.iter_mut().zip(boxed) {
             *l = rng.range(lo, hi);
         }
-        if (0..n.saturating_sub(1)).all(|i| q[i] >= q[i + 1] + eps) {
+        // The box keeps every length within its limits; only the gaps can fail.
+        if admissible(&q, limits) {
             break;
         }
         rejections += 1;
@@ -545,8 +541,14 @@ fn sample_chunk(
     Ok(Chunk { tips, extremes })
 }
 
-/// Bin `(z, r)` tips into a workspace with bins of `bin_mm` anchored at `z = 0`.
-fn tabulate(tips: &[(f64, f64)], bin_mm: f64, fingerprint: u64) -> Result<Workspace> {
+/// Bin `(z, r)` tips into a workspace with bins of `settings.bin_mm` anchored at `z = 0`
+/// (`settings` are recorded as what it was computed with).
+fn tabulate(
+    tips: &[(f64, f64)],
+    settings: &WorkspaceSettings,
+    fingerprint: u64,
+) -> Result<Workspace> {
+    let bin_mm = settings.bin_mm;
     let tips: Vec<(f64, f64)> = tips
         .iter()
         .copied()
@@ -604,12 +606,7 @@ fn tabulate(tips: &[(f64, f64)], bin_mm: f64, fingerprint: u64) -> Result<Worksp
         outer_mm: outer,
         center_xy_mm: [0.0, 0.0],
         samples: tips.len(),
-        settings: WorkspaceSettings {
-            samples: tips.len(),
-            bin_mm,
-            refine_steps: 0,
-            ..WorkspaceSettings::default()
-        },
+        settings: *settings,
         fingerprint,
     })
 }
@@ -931,7 +928,11 @@ mod tests {
     #[test]
     fn tabulation_bins_from_the_insertion_point() {
         let tips = [(10.2, 1.0), (10.7, 3.0), (13.5, 5.0), (13.9, 9.0)];
-        let ws = tabulate(&tips, 1.0, 7).unwrap();
+        let bins = |bin_mm| WorkspaceSettings {
+            bin_mm,
+            ..WorkspaceSettings::default()
+        };
+        let ws = tabulate(&tips, &bins(1.0), 7).unwrap();
         assert_eq!(ws.z0_mm, 10.0);
         assert_eq!(ws.tips, vec![2, 0, 0, 2]);
         assert_eq!(ws.inner_mm, vec![1.0, 0.0, 0.0, 5.0]);
@@ -939,12 +940,12 @@ mod tests {
         assert_eq!(ws.samples, 4);
         assert_eq!(ws.fingerprint, 7);
         assert!(ws.is_consistent());
-        let half = tabulate(&tips, 0.5, 7).unwrap();
+        let half = tabulate(&tips, &bins(0.5), 7).unwrap();
         assert_eq!(half.z0_mm, 10.0);
         assert_eq!(half.bins(), 8);
-        assert!(tabulate(&[(1.0, 1.0)], 1.0, 0).is_err());
-        assert!(tabulate(&[(1.0, 1.0), (1.0, 2.0)], 1.0, 0).is_err());
-        assert!(tabulate(&[(1.0, 1.0), (f64::NAN, 2.0)], 1.0, 0).is_err());
+        assert!(tabulate(&[(1.0, 1.0)], &bins(1.0), 0).is_err());
+        assert!(tabulate(&[(1.0, 1.0), (1.0, 2.0)], &bins(1.0), 0).is_err());
+        assert!(tabulate(&[(1.0, 1.0), (f64::NAN, 2.0)], &bins(1.0), 0).is_err());
     }
 
     #[test]
