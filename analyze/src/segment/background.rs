@@ -127,6 +127,12 @@ pub(crate) fn pixel_difference(a: &[u8], b: &[u8]) -> u8 {
     (s / 2).min(255) as u8
 }
 
+/// `v` scaled by the fixed-point gain `g` (256 = 1), rounded, saturated at 255.
+#[inline]
+pub(crate) fn scale(v: u8, g: u32) -> u8 {
+    ((u32::from(v) * g + 128) >> 8).min(255) as u8
+}
+
 /// The difference image sampler at full resolution (computed on demand, never stored whole),
 /// against the background registered to the frame: its content moved by `shift` (edges
 /// repeated) and each channel scaled by `gain` (fixed point, 256 = 1).
@@ -153,6 +159,21 @@ impl<'a> Difference<'a> {
         }
     }
 
+    /// `image` against `background` registered to it by `r`.
+    pub fn registered(
+        image: &'a [u8],
+        background: &'a [u8],
+        width: usize,
+        height: usize,
+        r: &super::Registration,
+    ) -> Self {
+        Self {
+            shift: r.shift_px.map(i64::from),
+            gain: r.gain_fixed(),
+            ..Self::plain(image, background, width, height)
+        }
+    }
+
     /// Whether the background is used as it is (the fast path).
     #[inline]
     pub fn is_plain(&self) -> bool {
@@ -161,12 +182,11 @@ impl<'a> Difference<'a> {
 
     /// The registered background's pixel at column `x`, row `y`.
     #[inline]
-    fn background_at(&self, x: usize, y: usize) -> [u8; 3] {
+    pub fn background_at(&self, x: usize, y: usize) -> [u8; 3] {
         let (w, h) = (self.width as i64, self.height as i64);
         let sx = (x as i64 - self.shift[0]).clamp(0, w - 1) as usize;
         let sy = (y as i64 - self.shift[1]).clamp(0, h - 1) as usize;
         let j = 3 * (sy * self.width + sx);
-        let scale = |v: u8, g: u32| ((u32::from(v) * g + 128) >> 8).min(255) as u8;
         [
             scale(self.background[j], self.gain[0]),
             scale(self.background[j + 1], self.gain[1]),

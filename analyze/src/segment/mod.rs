@@ -228,13 +228,7 @@ impl Segmenter {
         if !s.register_gain {
             registration.gain = [1.0; 3];
         }
-        let diff = Difference {
-            shift: registration.shift_px.map(i64::from),
-            gain: registration
-                .gain
-                .map(|g| (g * 256.0).round().clamp(0.0, 65_535.0) as u32),
-            ..Difference::plain(image.data, &bg.data, w, h)
-        };
+        let diff = Difference::registered(image.data, &bg.data, w, h, &registration);
         let step = s.coarse_step_for(image.width);
         let (coarse, hist) = mask::coarse_difference(&diff, step);
         let threshold = match s.threshold {

@@ -11,6 +11,9 @@
 
 use serde::{Deserialize, Serialize};
 
+#[cfg(test)]
+use super::background::Difference;
+use super::background::scale;
 use crate::image_io::{ImageRef, RgbImage};
 
 /// About this many grid samples are used (the grid's step follows from the image's size).
@@ -48,6 +51,12 @@ impl Registration {
         shift_px: [0, 0],
         gain: [1.0; 3],
     };
+
+    /// The gain in fixed point (256 = 1), as the difference sampler applies it.
+    pub(crate) fn gain_fixed(&self) -> [u32; 3] {
+        self.gain
+            .map(|g| (g * 256.0).round().clamp(0.0, 65_535.0) as u32)
+    }
 
     /// Whether the background is used as it is.
     pub fn is_identity(&self) -> bool {
@@ -104,7 +113,11 @@ fn cost(
     m: usize,
     step: usize,
 ) -> u64 {
-    let g = gain.map(|g| (g * 256.0).round() as u32);
+    let g = Registration {
+        shift_px: [0, 0],
+        gain: *gain,
+    }
+    .gain_fixed();
     let mut total = 0u64;
     for y in (m..height - m).step_by(step) {
         let sy = (y as i64 - i64::from(dy)) as usize;
@@ -114,8 +127,8 @@ fn cost(
             let j = 3 * (sy * width + sx);
             let mut d = 0u32;
             for c in 0..3 {
-                let b = (u32::from(background[j + c]) * g[c] + 128) >> 8;
-                d += u32::from(frame[i + c]).abs_diff(b.min(255));
+                let b = scale(background[j + c], g[c]);
+                d += u32::from(frame[i + c].abs_diff(b));
             }
             total += u64::from(d.min(CAP));
         }
@@ -170,22 +183,12 @@ pub fn register(frame: ImageRef<'_>, background: &RgbImage, max_shift_px: u32) -
 /// segmentation samples the same lazily, through its difference sampler).
 #[cfg(test)]
 pub fn apply(background: &RgbImage, r: &Registration) -> Vec<u8> {
-    let (w, h) = (background.width as i64, background.height as i64);
-    let g = r.gain.map(|g| (g * 256.0).round() as u32);
-    let [dx, dy] = r.shift_px.map(i64::from);
-    let mut out = vec![0u8; background.data.len()];
-    for y in 0..h {
-        let sy = (y - dy).clamp(0, h - 1);
-        for x in 0..w {
-            let sx = (x - dx).clamp(0, w - 1);
-            let (i, j) = ((3 * (y * w + x)) as usize, (3 * (sy * w + sx)) as usize);
-            for c in 0..3 {
-                let v = (u32::from(background.data[j + c]) * g[c] + 128) >> 8;
-                out[i + c] = v.min(255) as u8;
-            }
-        }
-    }
-    out
+    let (w, h) = (background.width as usize, background.height as usize);
+    let moved = Difference::registered(&background.data, &background.data, w, h, r);
+    (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .flat_map(|(x, y)| moved.background_at(x, y))
+        .collect()
 }
 
 #[cfg(test)]
