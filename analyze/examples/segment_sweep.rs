@@ -19,15 +19,10 @@ mod common;
 #[path = "../tests/common/hard.rs"]
 mod hard;
 
-use common::{background, base_hint, camera, frame, max_distance, robot, truth};
+use common::{background, base_hint, camera, frame, max_distance, random_q, robot, truth};
 use ctr_analyze::{SegmentSettings, Segmenter};
 use ctr_bench::{CameraView, Scene};
 use hard::{Hard, hard_case};
-
-/// A hard case traced whole: every point within this of the true centerline (px) ...
-const HARD_LINE_PX: f64 = 2.0;
-/// ... and the tip within this of the true end (px).
-const HARD_TIP_PX: f64 = 5.0;
 
 /// The hard-case sweep of `modes`, `count` random configurations each.
 fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut() -> f64) {
@@ -42,20 +37,16 @@ fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut()
         let mut line_errors = Vec::new();
         let mut tip_errors = Vec::new();
         for k in 0..count {
-            let l3 = 10.0 + 30.0 * uniform();
-            let d2 = 6.0 + 14.0 * uniform();
-            let d1 = 6.0 + 14.0 * uniform();
-            let a: [f64; 3] = std::array::from_fn(|_| -3.1 + 6.2 * uniform());
+            let q = random_q(&mut *uniform);
             let v = usize::from(uniform() < 0.5);
-            let q = [l3 + d2 + d1, l3 + d2, l3, a[0], a[1], a[2]];
-            let case = hard_case(mode, &cameras[v], &q, seed * 1_000_003 + k as u64);
+            let mut case = hard_case(mode, &cameras[v], &q, seed * 1_000_003 + k as u64);
             if k == 0 {
                 if let Some(dir) = std::env::var_os("SEGMENT_SWEEP_SAVE") {
                     let path = std::path::Path::new(&dir).join(format!("{}.png", mode.name()));
                     case.frame.save_png(&path).unwrap();
                 }
             }
-            let Some(bg) = case.background else {
+            let Some(bg) = case.background.take() else {
                 // Today's segmenter needs a background.
                 failed += 1;
                 continue;
@@ -66,14 +57,10 @@ fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut()
                 failed += 1;
                 continue;
             }
-            let line = max_distance(&s.centerline, &case.truth);
-            let end = *case.truth.last().unwrap();
-            let tip = s
-                .tip
-                .map_or(f64::INFINITY, |t| (t[0] - end[0]).hypot(t[1] - end[1]));
+            let (line, tip) = case.errors(&s);
             line_errors.push(line);
             tip_errors.push(tip);
-            if line <= HARD_LINE_PX && tip <= HARD_TIP_PX {
+            if case.traced_whole(&s) {
                 whole += 1;
             } else {
                 wrong += 1;
@@ -141,14 +128,9 @@ fn main() {
     let mut errors = Vec::with_capacity(count);
     let mut failed = 0;
     for _ in 0..count {
-        // The ranges of the property test: tube 3's exposed length and the two steps, any
-        // rotation.
-        let l3 = 10.0 + 30.0 * uniform();
-        let d2 = 6.0 + 14.0 * uniform();
-        let d1 = 6.0 + 14.0 * uniform();
-        let a: [f64; 3] = std::array::from_fn(|_| -3.1 + 6.2 * uniform());
+        // The ranges of the property test.
+        let q = random_q(&mut uniform);
         let v = usize::from(uniform() < 0.5);
-        let q = [l3 + d2 + d1, l3 + d2, l3, a[0], a[1], a[2]];
         let (cam, seg) = &cameras[v];
         let b = robot(&q);
         let t = truth(cam, &b);

@@ -2,7 +2,7 @@
 //! centerline lies in the image, and the mode's feature is where it should be. (How the
 //! segmenter fares on them is measured by `examples/segment_sweep.rs --mode all`.)
 
-use crate::common::camera;
+use crate::common::{camera, random_q};
 use crate::hard::{Hard, hard_case};
 use ctr_analyze::BaseHint;
 use ctr_bench::CameraView;
@@ -88,12 +88,10 @@ fn a_moved_and_brightened_camera_is_registered() {
     ];
     let mut rng = ctr_rng::Rng::new(13, 0);
     for k in 0..6 {
-        let l3 = rng.range(10.0, 40.0);
-        let (d2, d1) = (rng.range(6.0, 20.0), rng.range(6.0, 20.0));
-        let a: [f64; 3] = std::array::from_fn(|_| rng.range(-3.1, 3.1));
-        let q = [l3 + d2 + d1, l3 + d2, l3, a[0], a[1], a[2]];
-        let case = hard_case(Hard::ShiftedBackground, &cams[k % 2], &q, 100 + k as u64);
-        let seg = Segmenter::new(case.background.unwrap(), SegmentSettings::default()).unwrap();
+        let q = random_q(|| rng.uniform());
+        let mut case = hard_case(Hard::ShiftedBackground, &cams[k % 2], &q, 100 + k as u64);
+        let seg =
+            Segmenter::new(case.background.take().unwrap(), SegmentSettings::default()).unwrap();
         let s = seg.segment(case.frame.view(), &case.hint);
         assert!(s.is_ok(), "{k} {q:?}: {:?}", s.status);
         // The background's content was moved by (2, -3) px: moved back to match the frame.
@@ -101,14 +99,8 @@ fn a_moved_and_brightened_camera_is_registered() {
         for g in s.registration.gain {
             assert!((g - 1.0 / 1.15).abs() < 0.02, "{k}: {g}");
         }
-        let line = crate::common::max_distance(&s.centerline, &case.truth);
-        let end = case.truth.last().unwrap();
-        let tip = s.tip.unwrap();
-        let tip_error = (tip[0] - end[0]).hypot(tip[1] - end[1]);
-        assert!(
-            line <= 2.0 && tip_error <= 5.0,
-            "{k} {q:?}: {line} px, tip {tip_error} px"
-        );
+        let (line, tip) = case.errors(&s);
+        assert!(case.traced_whole(&s), "{k} {q:?}: {line} px, tip {tip} px");
     }
 }
 
@@ -124,22 +116,14 @@ fn without_a_base_a_dark_blob_at_the_border_is_not_the_robot() {
     ];
     let mut rng = ctr_rng::Rng::new(14, 0);
     for k in 0..6 {
-        let l3 = rng.range(10.0, 40.0);
-        let (d2, d1) = (rng.range(6.0, 20.0), rng.range(6.0, 20.0));
-        let a: [f64; 3] = std::array::from_fn(|_| rng.range(-3.1, 3.1));
-        let q = [l3 + d2 + d1, l3 + d2, l3, a[0], a[1], a[2]];
-        let case = hard_case(Hard::DarkBorderObject, &cams[k % 2], &q, 200 + k as u64);
-        let seg = Segmenter::new(case.background.unwrap(), SegmentSettings::default()).unwrap();
+        let q = random_q(|| rng.uniform());
+        let mut case = hard_case(Hard::DarkBorderObject, &cams[k % 2], &q, 200 + k as u64);
+        let seg =
+            Segmenter::new(case.background.take().unwrap(), SegmentSettings::default()).unwrap();
         let s = seg.segment(case.frame.view(), &case.hint);
         assert!(s.is_ok(), "{k} {q:?}: {:?}", s.status);
         assert_eq!(s.base_choice, BaseChoice::LeftEdgeThinnest);
-        let line = crate::common::max_distance(&s.centerline, &case.truth);
-        let end = case.truth.last().unwrap();
-        let tip = s.tip.unwrap();
-        let tip_error = (tip[0] - end[0]).hypot(tip[1] - end[1]);
-        assert!(
-            line <= 2.0 && tip_error <= 5.0,
-            "{k} {q:?}: {line} px, tip {tip_error} px"
-        );
+        let (line, tip) = case.errors(&s);
+        assert!(case.traced_whole(&s), "{k} {q:?}: {line} px, tip {tip} px");
     }
 }

@@ -11,12 +11,18 @@
 //! the faint tube where there is one). Used by `examples/segment_sweep.rs --mode`.
 #![allow(dead_code)]
 
-use ctr_analyze::{Background, BaseHint, RgbImage};
+use ctr_analyze::{Background, BaseHint, RgbImage, Segmentation};
 use ctr_bench::{RgbFrame, Scene, SimCamera};
 use ctr_rng::Rng;
 use nalgebra::Vector3;
 
-use crate::common::{base_hint, robot, truth};
+use crate::common::{base_hint, max_distance, robot, truth};
+
+/// A hard case is traced whole when every centerline point is within this of the true
+/// centerline (px) ...
+pub const TRACED_LINE_PX: f64 = 2.0;
+/// ... and the tip within this of the true end (px).
+pub const TRACED_TIP_PX: f64 = 5.0;
 
 /// A way real frames differ from the bench's.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -86,6 +92,26 @@ pub struct HardCase {
     pub hint: BaseHint,
     /// The true centerline (px, base first).
     pub truth: Vec<[f64; 2]>,
+}
+
+impl HardCase {
+    /// `(line, tip)` errors of a segmentation (px): the largest distance of its centerline
+    /// from the true one, and of its tip from the true end (infinite without a tip).
+    pub fn errors(&self, s: &Segmentation) -> (f64, f64) {
+        let line = max_distance(&s.centerline, &self.truth);
+        let tip = match (s.tip, self.truth.last()) {
+            (Some(t), Some(e)) => (t[0] - e[0]).hypot(t[1] - e[1]),
+            _ => f64::INFINITY,
+        };
+        (line, tip)
+    }
+
+    /// Whether `s` traced the whole robot: status `ok`, the line within [`TRACED_LINE_PX`] and
+    /// the tip within [`TRACED_TIP_PX`].
+    pub fn traced_whole(&self, s: &Segmentation) -> bool {
+        let (line, tip) = self.errors(s);
+        s.is_ok() && line <= TRACED_LINE_PX && tip <= TRACED_TIP_PX
+    }
 }
 
 /// A clean frame as a mutable RGB buffer.

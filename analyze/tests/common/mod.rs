@@ -27,6 +27,17 @@ pub fn camera(view: CameraView, width: u32, height: u32, quality: u8, seed: u64)
     SimCamera::from_config(&cfg, seed)
 }
 
+/// Random joint values of the segmentation's sweeps and property tests, from six draws of
+/// `uniform` (in [0, 1)): tube 3 exposed 10-40 mm, each further tube 6-20 mm beyond the next,
+/// any rotation.
+pub fn random_q(mut uniform: impl FnMut() -> f64) -> [f64; 6] {
+    let l3 = 10.0 + 30.0 * uniform();
+    let d2 = 6.0 + 14.0 * uniform();
+    let d1 = 6.0 + 14.0 * uniform();
+    let a: [f64; 3] = std::array::from_fn(|_| -3.1 + 6.2 * uniform());
+    [l3 + d2 + d1, l3 + d2, l3, a[0], a[1], a[2]]
+}
+
 /// The robot (tube set 1) at `q`.
 pub fn robot(q: &[f64]) -> Backbone {
     let model = Model::new(TubeSet::builtin("1").unwrap(), Default::default()).unwrap();
