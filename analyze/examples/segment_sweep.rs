@@ -11,7 +11,9 @@
 //! 100): per mode the rate of frames traced whole (status `ok`, every point within 2 px of the
 //! true centerline and the tip within 5 px of the true end), the frames with status `ok` whose
 //! trace is wrong, and those not segmented. With `SEGMENT_SWEEP_SAVE=DIR` in the environment
-//! the first frame of each mode is written there as `<mode>.png`.
+//! the first five frames of each mode, and the first five after those not traced whole, are
+//! written there with their overlays (`<mode>-<k>.png`, `<mode>-<k>-overlay.png`); with
+//! `SEGMENT_SWEEP_VERBOSE=1`, each frame's errors and bridged spans are printed.
 #![allow(clippy::unwrap_used, missing_docs)]
 
 #[path = "../tests/common/mod.rs"]
@@ -20,6 +22,7 @@ mod common;
 mod hard;
 
 use common::{background, base_hint, camera, frame, max_distance, random_q, robot, truth};
+use ctr_analyze::segment::overlay;
 use ctr_analyze::{SegmentSettings, Segmenter};
 use ctr_bench::{CameraView, Scene};
 use hard::{Hard, hard_case};
@@ -28,24 +31,21 @@ use hard::{Hard, hard_case};
 fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut() -> f64) {
     let views = [CameraView::Yz, CameraView::Xz];
     let cameras: Vec<_> = views.iter().map(|&v| camera(v, 640, 360, 80, 21)).collect();
+    let verbose = std::env::var_os("SEGMENT_SWEEP_VERBOSE").is_some();
+    let save = std::env::var_os("SEGMENT_SWEEP_SAVE").map(std::path::PathBuf::from);
     println!(
         "| mode | traced whole | ok but wrong | not segmented | median line error [px] | median tip error [px] |"
     );
     println!("|---|---:|---:|---:|---:|---:|");
     for &mode in modes {
         let (mut whole, mut wrong, mut failed) = (0, 0, 0);
+        let mut saved_wrong = 0;
         let mut line_errors = Vec::new();
         let mut tip_errors = Vec::new();
         for k in 0..count {
             let q = random_q(&mut *uniform);
             let v = usize::from(uniform() < 0.5);
             let mut case = hard_case(mode, &cameras[v], &q, seed * 1_000_003 + k as u64);
-            if k == 0 {
-                if let Some(dir) = std::env::var_os("SEGMENT_SWEEP_SAVE") {
-                    let path = std::path::Path::new(&dir).join(format!("{}.png", mode.name()));
-                    case.frame.save_png(&path).unwrap();
-                }
-            }
             let Some(bg) = case.background.take() else {
                 // Today's segmenter needs a background.
                 failed += 1;
@@ -53,11 +53,40 @@ fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut()
             };
             let seg = Segmenter::new(bg, SegmentSettings::default()).unwrap();
             let s = seg.segment(case.frame.view(), &case.hint);
+            let keep =
+                k < SAVED_PER_MODE || (!case.traced_whole(&s) && saved_wrong < SAVED_PER_MODE);
+            if let Some(dir) = save.as_ref().filter(|_| keep) {
+                saved_wrong += usize::from(k >= SAVED_PER_MODE);
+                std::fs::create_dir_all(dir).unwrap();
+                let name = |what: &str| dir.join(format!("{}-{k}{what}.png", mode.name()));
+                case.frame.save_png(&name("")).unwrap();
+                overlay(case.frame.view(), &s)
+                    .save_png(&name("-overlay"))
+                    .unwrap();
+            }
             if !s.is_ok() {
                 failed += 1;
                 continue;
             }
             let (line, tip) = case.errors(&s);
+            if verbose {
+                // The tip's offset along the true end tangent (+: past the end).
+                let n = case.truth.len();
+                let (e, b) = (case.truth[n - 1], case.truth[n.saturating_sub(6)]);
+                let l = (e[0] - b[0]).hypot(e[1] - b[1]).max(1e-9);
+                let along = s.tip.map_or(f64::NAN, |t| {
+                    ((t[0] - e[0]) * (e[0] - b[0]) + (t[1] - e[1]) * (e[1] - b[1])) / l
+                });
+                println!(
+                    "  {} #{k} ({:?}): line {line:.1} px, tip {tip:.1} px ({along:+.1} along), {} points, bridged {:?} \
+                     ({} misbridged)",
+                    mode.name(),
+                    views[v],
+                    s.centerline.len(),
+                    s.bridged,
+                    case.misbridged(&s)
+                );
+            }
             line_errors.push(line);
             tip_errors.push(tip);
             if case.traced_whole(&s) {
@@ -79,6 +108,9 @@ fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut()
         );
     }
 }
+
+/// Frames (with their overlays) saved per mode with `SEGMENT_SWEEP_SAVE`.
+const SAVED_PER_MODE: usize = 5;
 
 /// The goal of the segmentation (px).
 const GOAL_PX: f64 = 1.5;

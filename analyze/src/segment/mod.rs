@@ -10,12 +10,14 @@
 //!    (`path.rs`);
 //! 4. at full resolution, twice: probes across the smoothed path place the centre between the
 //!    tube's half-peak edges (`refine.rs`), outliers dropped, smoothed by arclength; the tube
-//!    followed past the skeleton's end and the tip found along the end tangent (`trace.rs`);
+//!    followed past the skeleton's end, across gaps in its evidence (`bridge.rs`), and the tip
+//!    found along the end tangent (`trace.rs`);
 //! 5. the curve cut at the base and resampled.
 //!
 //! A frame in which no robot is found gets a [`SegmentStatus`], never an error or a panic.
 
 mod background;
+mod bridge;
 mod mask;
 mod overlay;
 mod path;
@@ -45,6 +47,10 @@ type Skeleton = ([usize; 2], Vec<(usize, usize)>);
 /// Components whose skeletons are compared when the base is not given
 /// ([`BaseHint::LeftEdge`]).
 const LEFT_EDGE_CANDIDATES: usize = 4;
+
+/// How near (px) a centerline point must lie to a bridge, and how far from its measured ends,
+/// to count as bridged.
+const BRIDGE_TOLERANCE_PX: f64 = 2.0;
 
 /// Where the robot's base is in the image.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -143,6 +149,11 @@ pub struct Segmentation {
     /// How the base was found.
     #[serde(default)]
     pub base_choice: BaseChoice,
+    /// The spans of `centerline` interpolated across gaps in the evidence (index ranges,
+    /// inclusive): the tube is hidden there or indistinguishable from its background, so these
+    /// points are not measurements.
+    #[serde(default)]
+    pub bridged: Vec<[usize; 2]>,
     /// Time taken (ms).
     pub elapsed_ms: f64,
 }
@@ -163,6 +174,7 @@ impl Segmentation {
             component_px: 0,
             registration: Registration::IDENTITY,
             base_choice: BaseChoice::Given,
+            bridged: Vec::new(),
             elapsed_ms: 0.0,
         }
     }
@@ -354,10 +366,16 @@ impl Segmenter {
             threshold: f64::from(threshold),
             step_px: stepf,
             width_estimate_px: width_estimate,
+            max_gap_px: s.max_gap_px,
+            faint_threshold: f64::from(s.faint_threshold),
         };
         let refined = trace::trace(&diff, &points, &tracing);
         match refined {
-            Some((mut line, mean_width)) => {
+            Some(trace::Traced {
+                mut line,
+                mean_width_px: mean_width,
+                bridges,
+            }) => {
                 if let BaseHint::Pixel { x, y, .. } = base {
                     if let Some(c) = curve::closest_point(&line, [*x, *y]) {
                         let mut cut = vec![c.point];
@@ -374,9 +392,11 @@ impl Segmenter {
                         component_px,
                     );
                 }
+                let bridged = bridge::bridged_spans(&line, &bridges, BRIDGE_TOLERANCE_PX);
                 Segmentation {
                     status: SegmentStatus::Ok,
                     detail: None,
+                    bridged,
                     base: line.first().copied(),
                     tip: line.last().copied(),
                     centerline: line,

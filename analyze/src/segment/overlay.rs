@@ -1,5 +1,6 @@
-//! Drawing a segmentation over its frame for a person to check: the centerline in green, the
-//! base as a blue ring and the tip as a red ring.
+//! Drawing a segmentation over its frame for a person to check: the centerline in green
+//! (dashed in yellow where it is bridged across a gap in the evidence), the base as a blue
+//! ring and the tip as a red ring.
 
 use super::Segmentation;
 use crate::image_io::{ImageRef, RgbImage};
@@ -7,6 +8,9 @@ use crate::image_io::{ImageRef, RgbImage};
 const LINE: [u8; 3] = [40, 255, 60];
 const BASE: [u8; 3] = [40, 120, 255];
 const TIP: [u8; 3] = [255, 40, 40];
+const BRIDGED: [u8; 3] = [255, 220, 40];
+/// Length of a dash and of the space after it (px).
+const DASH_PX: f64 = 4.0;
 
 /// The frame with `seg` drawn on it.
 pub fn overlay(image: ImageRef<'_>, seg: &Segmentation) -> RgbImage {
@@ -15,17 +19,31 @@ pub fn overlay(image: ImageRef<'_>, seg: &Segmentation) -> RgbImage {
         height: image.height,
         data: image.data.to_vec(),
     };
-    for w in seg.centerline.windows(2) {
+    // Arclength along the bridged spans, for the dashes.
+    let mut dash_s = 0.0;
+    for (i, w) in seg.centerline.windows(2).enumerate() {
         let (a, b) = (w[0], w[1]);
-        let n = ((b[0] - a[0]).hypot(b[1] - a[1]) * 4.0).ceil().max(1.0) as usize;
+        let bridged = seg.bridged.iter().any(|s| s[0] <= i && i < s[1]);
+        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+        let n = (len * 4.0).ceil().max(1.0) as usize;
         for k in 0..=n {
             let t = k as f64 / n as f64;
+            let colour = if !bridged {
+                LINE
+            } else if (dash_s + t * len).rem_euclid(2.0 * DASH_PX) < DASH_PX {
+                BRIDGED
+            } else {
+                continue;
+            };
             put(
                 &mut out,
                 a[0] + (b[0] - a[0]) * t,
                 a[1] + (b[1] - a[1]) * t,
-                LINE,
+                colour,
             );
+        }
+        if bridged {
+            dash_s += len;
         }
     }
     let r = (f64::from(image.width) / 160.0).max(4.0);

@@ -26,6 +26,11 @@ pub(crate) struct Probe {
     pub offset: f64,
     /// Width between the two edges (px).
     pub width: f64,
+    /// The profile's largest value inside the tube.
+    pub peak: f64,
+    /// The median of the profile beside the tube (from 1 to 3 px outside each edge; 0 where
+    /// the profile does not reach there).
+    pub flank: f64,
 }
 
 /// Samples `count` points `p + (t0 + k dt) dir`; outside the image reads 0.
@@ -114,6 +119,7 @@ pub(crate) struct Prober<'a> {
     diff: CachedDifference<'a>,
     values: Vec<f64>,
     dt: f64,
+    line_contrast: f64,
 }
 
 impl<'a> Prober<'a> {
@@ -122,7 +128,15 @@ impl<'a> Prober<'a> {
             diff: CachedDifference::new(diff),
             values: Vec::new(),
             dt: DT,
+            line_contrast: 0.0,
         }
+    }
+
+    /// Sets how many times its flanks' level a probe's peak must reach to be kept by
+    /// [`Prober::track`] (0, the default: any). A faint tube is a line over a quiet
+    /// background; JPEG's ringing around a dark mark is noise on both sides.
+    pub fn set_line_contrast(&mut self, ratio: f64) {
+        self.line_contrast = ratio.max(0.0);
     }
 
     /// Sets the profile sampling step (px; default 0.5).
@@ -184,7 +198,16 @@ impl<'a> Prober<'a> {
         }
         let v = &self.values;
         let c = (count - 1) / 2;
-        let (lo, hi) = run_around(v, c, threshold, (search / dt).ceil() as usize, gap)?;
+        let search_n = (search / dt).ceil() as usize;
+        let (mut lo, mut hi) = run_around(v, c, threshold, search_n, gap)?;
+        if self.line_contrast > 0.0 {
+            // A faint line: the run at the low threshold may take in the JPEG ringing beside
+            // it (around a dark mark it crosses); the run is taken again at a third of its
+            // peak, without bridging gaps.
+            let peak = v[lo..=hi].iter().copied().fold(0.0, f64::max);
+            let level = threshold.max(peak / 3.0);
+            (lo, hi) = run_around(v, c, level, search_n, 0)?;
+        }
         if lo == 0 || hi == count - 1 {
             return None;
         }
@@ -196,10 +219,25 @@ impl<'a> Prober<'a> {
             return None;
         }
         let offset = 0.5 * (el + er);
+        let peak = v[lo..=hi].iter().copied().fold(0.0, f64::max);
+        let (f1, f3) = ((1.0 / dt).round() as usize, (3.0 / dt).round() as usize);
+        let mut flanks: Vec<f64> = (f1..=f3)
+            .flat_map(|k| [lo.checked_sub(k), Some(hi + k).filter(|&i| i < count)])
+            .flatten()
+            .map(|i| v[i])
+            .collect();
+        let flank = if flanks.is_empty() {
+            0.0
+        } else {
+            let mid = flanks.len() / 2;
+            *flanks.select_nth_unstable_by(mid, f64::total_cmp).1
+        };
         Some(Probe {
             centre: [p[0] + offset * n[0], p[1] + offset * n[1]],
             offset,
             width,
+            peak,
+            flank,
         })
     }
 
@@ -240,6 +278,7 @@ impl<'a> Prober<'a> {
                     p.width >= 0.5 * w_ref
                         && p.width <= 1.5 * w_ref
                         && p.offset.abs() <= 0.25 * w_ref + 0.75
+                        && p.peak >= self.line_contrast * p.flank
                 });
             match probe {
                 Some(p) => {
@@ -275,6 +314,10 @@ impl<'a> Prober<'a> {
     /// line along the centre alone may run in a highlight that differs from the background
     /// mostly in colour, which JPEG's halved chroma resolution smears past the end. `None`
     /// if `p` does not lie in the tube (inside level below `threshold`) or no end is found.
+    ///
+    /// With `from_back`, the first crossing from the start of the `back` window is taken
+    /// instead, and the distance may be negative: `p` may lie past the end (a faint tube
+    /// followed into the JPEG ringing around the mark it ends on).
     pub fn end_along(
         &mut self,
         p: Point,
@@ -282,6 +325,7 @@ impl<'a> Prober<'a> {
         (back, reach): (f64, f64),
         half_width: f64,
         threshold: f64,
+        from_back: bool,
     ) -> Option<f64> {
         let dt = self.dt;
         let nb = (back / dt).ceil() as usize;
@@ -314,11 +358,20 @@ impl<'a> Prober<'a> {
         if 2.0 * level < threshold {
             return None;
         }
-        (nb + 1..count).find(|&i| v[i] < level).map(|i| {
-            let (a, b) = (v[i - 1], v[i]);
-            let f = if a > b { (a - level) / (a - b) } else { 1.0 };
-            ((i - 1 - nb) as f64 + f.clamp(0.0, 1.0)) * dt
-        })
+        // From the back, a crossing counts only if the profile stays below the level for
+        // 2 px after it (a faint tube's noise dips below it now and then).
+        let (first, stay) = if from_back {
+            (1, (2.0 / dt).round() as usize)
+        } else {
+            (nb + 1, 1)
+        };
+        (first..count)
+            .find(|&i| v[i..(i + stay).min(count)].iter().all(|&x| x < level))
+            .map(|i| {
+                let (a, b) = (v[i - 1], v[i]);
+                let f = if a > b { (a - level) / (a - b) } else { 1.0 };
+                ((i - 1) as f64 - nb as f64 + f.clamp(0.0, 1.0)) * dt
+            })
     }
 }
 

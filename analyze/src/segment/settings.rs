@@ -60,6 +60,20 @@ pub struct SegmentSettings {
     /// Whether the background's exposure is matched to the frame's (per channel) before
     /// differencing. Default true.
     pub register_gain: bool,
+    /// Longest gap (px of arclength) in the tube's evidence that the trace bridges (the tube
+    /// behind an occluder, or before a background of its own colour): past the end of the
+    /// evidence the curve is continued by its position, direction and curvature, and the far
+    /// side is accepted only where the tube can be followed from there in that direction, with
+    /// its width. Bridged spans are reported (`bridged`) and are not measured. 0 turns
+    /// bridging off. Default 80.
+    pub max_gap_px: f64,
+    /// The threshold (on the difference, 0-255) at which the tube is followed past the end of
+    /// its ordinary evidence, where it goes on fainter (a 2 px light tube over a white board
+    /// differs from it by about 15 grey levels): the continuation must start right at the end
+    /// and be followed for at least 10 px with a consistent width and direction. 0 turns it
+    /// off; a value at or above the ordinary threshold does nothing. Default 10 (sensor noise
+    /// of a few grey levels stays under it).
+    pub faint_threshold: u8,
 }
 
 impl Default for SegmentSettings {
@@ -78,6 +92,8 @@ impl Default for SegmentSettings {
             min_length_px: 8.0,
             register_max_shift_px: 4,
             register_gain: true,
+            max_gap_px: 80.0,
+            faint_threshold: 10,
         }
     }
 }
@@ -134,6 +150,7 @@ impl SegmentSettings {
             ("base_tolerance_px", self.base_tolerance_px),
             ("max_half_width_px", self.max_half_width_px),
             ("min_length_px", self.min_length_px),
+            ("max_gap_px", self.max_gap_px),
         ];
         for (field, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {

@@ -2,9 +2,11 @@
 //! passes of probes across (the first from the smoothed skeleton, the second from the first's
 //! centres, each searching out to the local width), outliers dropped, smoothing by arclength;
 //! then following the tube past the skeleton's end (which may stop short of the tip or turn
-//! into a spur at the flat end) and finding the tip along the end tangent.
+//! into a spur at the flat end), across gaps in the evidence (`bridge.rs`), and finding the
+//! tip along the end tangent.
 
 use super::background::Difference;
+use super::bridge::{self, Gap};
 use super::refine::{Probe, Prober, reject_outliers};
 use crate::curve::{self, Point};
 
@@ -18,6 +20,12 @@ const PROFILE_STEP_PX: f64 = 0.5;
 const PASS2_SPACING_PX: f64 = 1.5;
 /// Running-median half window of the outlier test (probes).
 const OUTLIER_HALF_WINDOW: usize = 6;
+/// How far past the end of the evidence a faint continuation is looked for (px).
+const FAINT_SEARCH_PX: f64 = 4.0;
+/// How many times its flanks' level a faint continuation's peak must be.
+const FAINT_LINE_CONTRAST: f64 = 2.5;
+/// Most gaps bridged along one curve.
+const MAX_BRIDGES: usize = 4;
 
 /// What [`trace`] needs besides the image.
 pub(crate) struct Tracing {
@@ -31,15 +39,24 @@ pub(crate) struct Tracing {
     pub step_px: f64,
     /// The tube's mean width estimated from the coarse component (area / length, px).
     pub width_estimate_px: f64,
+    /// Longest gap in the evidence bridged (px; 0: none).
+    pub max_gap_px: f64,
+    /// The threshold a faint continuation of the tube is followed at (0: not followed).
+    pub faint_threshold: f64,
 }
 
-/// The two refinement passes and the tip: the centre curve (1 px spacing, base first) and
-/// the mean tube width.
-pub(crate) fn trace(
-    diff: &Difference<'_>,
-    skeleton: &[Point],
-    t: &Tracing,
-) -> Option<(Vec<Point>, f64)> {
+/// What [`trace`] found.
+pub(crate) struct Traced {
+    /// The centre curve (1 px spacing, base first).
+    pub line: Vec<Point>,
+    /// The tube's mean width (px).
+    pub mean_width_px: f64,
+    /// The spans interpolated across gaps in the evidence ([`bridge::FarSide::span`]).
+    pub bridges: Vec<Vec<Point>>,
+}
+
+/// The two refinement passes, the tube followed past the skeleton (across gaps) and the tip.
+pub(crate) fn trace(diff: &Difference<'_>, skeleton: &[Point], t: &Tracing) -> Option<Traced> {
     let (sigma, max_half, threshold, step) = (t.sigma_px, t.max_half_px, t.threshold, t.step_px);
     let width_estimate = t.width_estimate_px;
     // The first pass searches across out to the mean width (area / length) plus the
@@ -82,16 +99,63 @@ pub(crate) fn trace(
     // at the flat end): drop the last half-width and follow the tube across.
     let line2 = curve::smooth(&curve::resample(&centres2, 1.0), 1.0, sigma);
     let line2 = cut_end(&line2, 0.5 * tip_width);
-    let (end, dir) = end_direction(&line2, (2.0 * tip_width).max(6.0))?;
+    let (mut end, mut dir) = end_direction(&line2, (2.0 * tip_width).max(6.0))?;
     let max_steps = 2 * (diff.width + diff.height);
-    let tracked = prober.track(end, dir, tip_width, max_half, threshold, max_steps);
     let mut centres = line2;
-    centres.extend(tracked.iter().map(|(c, _)| *c));
-    let tip_width = tracked.last().map_or(tip_width, |(_, w)| *w);
+    let mut tip_width = tip_width;
+    let mut bridges: Vec<Vec<Point>> = Vec::new();
+    let mut threshold_now = threshold;
+    loop {
+        let tracked = prober.track(end, dir, tip_width, max_half, threshold_now, max_steps);
+        centres.extend(tracked.iter().map(|(c, _)| *c));
+        tip_width = tracked.last().map_or(tip_width, |(_, w)| *w);
+        // Where the evidence ends, the tube may go on fainter (a thin light tube on a light
+        // background): followed at the lower threshold from right there.
+        if t.faint_threshold > 0.0 && t.faint_threshold < threshold_now {
+            let faint = Gap {
+                width_px: tip_width,
+                max_half_px: max_half,
+                threshold: t.faint_threshold,
+                max_gap_px: FAINT_SEARCH_PX.max(tip_width),
+                cut_px: 0.0,
+                line_contrast: FAINT_LINE_CONTRAST,
+            };
+            prober.set_line_contrast(FAINT_LINE_CONTRAST);
+            let found = bridge::far_side(&mut prober, &centres, &faint);
+            prober.set_line_contrast(0.0);
+            if let Some(far) = found {
+                prober.set_line_contrast(FAINT_LINE_CONTRAST);
+                centres.extend_from_slice(&far.span);
+                (end, dir, tip_width) = (far.start, far.direction, far.width_px);
+                threshold_now = t.faint_threshold;
+                continue;
+            }
+        }
+        if t.max_gap_px <= 0.0 || bridges.len() >= MAX_BRIDGES {
+            break;
+        }
+        // Or it goes on behind something: look for its far side.
+        let gap = Gap {
+            width_px: tip_width,
+            max_half_px: max_half,
+            threshold: threshold_now,
+            max_gap_px: t.max_gap_px,
+            cut_px: tip_width,
+            line_contrast: prober_contrast(threshold_now, threshold),
+        };
+        let Some(far) = bridge::far_side(&mut prober, &centres, &gap) else {
+            break;
+        };
+        centres = cut_end(&centres, far.replaces_px);
+        centres.extend_from_slice(&far.span);
+        bridges.push(far.span);
+        (end, dir, tip_width) = (far.start, far.direction, far.width_px);
+    }
     // Probes within a half-width of the flat end see its corners (and JPEG ringing around
     // them): cut them, then find the end along the tangent.
     let line = curve::smooth(&curve::resample(&centres, 1.0), 1.0, sigma);
     let mut line = cut_end(&line, 0.5 * tip_width + 1.0);
+    let faint = threshold_now < threshold;
     // The tip: where the profile along the end tangent falls to half the inside level.
     if let Some((end, dir)) = end_direction(&line, (2.0 * tip_width).max(6.0)) {
         let back = tip_width.max(3.0);
@@ -100,14 +164,31 @@ pub(crate) fn trace(
             dir,
             (back, tip_width + 4.0),
             0.5 * tip_width,
-            threshold,
+            threshold_now,
+            faint,
         ) {
             if t > 0.0 {
                 line.push([end[0] + t * dir[0], end[1] + t * dir[1]]);
+            } else if t < 0.0 {
+                line = cut_end(&line, -t);
             }
         }
     }
-    Some((line, mean_width))
+    Some(Traced {
+        line,
+        mean_width_px: mean_width,
+        bridges,
+    })
+}
+
+/// The line contrast asked of a far side: that of a faint continuation once the trace has
+/// gone faint.
+fn prober_contrast(threshold_now: f64, threshold: f64) -> f64 {
+    if threshold_now < threshold {
+        FAINT_LINE_CONTRAST
+    } else {
+        0.0
+    }
 }
 
 fn probe_all(

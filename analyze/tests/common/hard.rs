@@ -92,13 +92,36 @@ pub struct HardCase {
     pub hint: BaseHint,
     /// The true centerline (px, base first).
     pub truth: Vec<[f64; 2]>,
+    /// Where the tube is hidden (`own_colour_band`): the band's centre, unit normal (along
+    /// the tube) and half-width (px).
+    pub hidden: Option<([f64; 2], [f64; 2], f64)>,
 }
 
+/// How far (px) inside a hidden band's edges a measured point may lie: the probes at its
+/// edge still see the tube beside it.
+pub const BRIDGE_MARGIN_PX: f64 = 5.0;
+
+/// How far (px) a bridged point may lie from the true centerline.
+pub const BRIDGED_OFF_PX: f64 = 3.0;
+
 impl HardCase {
-    /// `(line, tip)` errors of a segmentation (px): the largest distance of its centerline
-    /// from the true one, and of its tip from the true end (infinite without a tip).
+    /// `(line, tip)` errors of a segmentation (px): the largest distance of its measured
+    /// centerline points (those not in a bridged span, nor within [`TRACED_TIP_PX`] of the
+    /// segmented tip, which the tip error judges) from the true centerline, and of its tip
+    /// from the true end (infinite without a tip).
     pub fn errors(&self, s: &Segmentation) -> (f64, f64) {
-        let line = max_distance(&s.centerline, &self.truth);
+        let near_tip = |p: &[f64; 2]| {
+            s.tip
+                .is_some_and(|t| (p[0] - t[0]).hypot(p[1] - t[1]) <= TRACED_TIP_PX)
+        };
+        let measured: Vec<[f64; 2]> = s
+            .centerline
+            .iter()
+            .enumerate()
+            .filter(|(i, p)| !s.bridged.iter().any(|b| b[0] <= *i && *i <= b[1]) && !near_tip(p))
+            .map(|(_, p)| *p)
+            .collect();
+        let line = max_distance(&measured, &self.truth);
         let tip = match (s.tip, self.truth.last()) {
             (Some(t), Some(e)) => (t[0] - e[0]).hypot(t[1] - e[1]),
             _ => f64::INFINITY,
@@ -110,7 +133,29 @@ impl HardCase {
     /// the tip within [`TRACED_TIP_PX`].
     pub fn traced_whole(&self, s: &Segmentation) -> bool {
         let (line, tip) = self.errors(s);
-        s.is_ok() && line <= TRACED_LINE_PX && tip <= TRACED_TIP_PX
+        s.is_ok() && line <= TRACED_LINE_PX && tip <= TRACED_TIP_PX && self.misbridged(s) == 0
+    }
+
+    /// The points of `s` that misstate the evidence: bridged points more than
+    /// [`BRIDGED_OFF_PX`] from the true centerline (an interpolation that went wrong), and
+    /// measured points (not bridged) deep inside a band that hides the tube (more than
+    /// [`BRIDGE_MARGIN_PX`] inside its edges).
+    pub fn misbridged(&self, s: &Segmentation) -> usize {
+        let is_bridged = |i: usize| s.bridged.iter().any(|b| b[0] <= i && i <= b[1]);
+        s.centerline
+            .iter()
+            .enumerate()
+            .filter(|&(i, p)| {
+                if is_bridged(i) {
+                    max_distance(&[*p], &self.truth) > BRIDGED_OFF_PX
+                } else {
+                    self.hidden.is_some_and(|(c, n, half)| {
+                        let along = (p[0] - c[0]) * n[0] + (p[1] - c[1]) * n[1];
+                        along.abs() < half - BRIDGE_MARGIN_PX
+                    })
+                }
+            })
+            .count()
     }
 }
 
@@ -296,6 +341,7 @@ pub fn hard_case(mode: Hard, cam: &SimCamera, q: &[f64; 6], seed: u64) -> HardCa
     let mut background_gain = 1.0;
     let mut background_shift = (0, 0);
     let mut with_background = true;
+    let mut hidden = None;
     match mode {
         Hard::DarkBand | Hard::OwnColourBand => {
             let (centre, tangent) = at_fraction(&line, rng.range(0.35, 0.65));
@@ -309,6 +355,9 @@ pub fn hard_case(mode: Hard, cam: &SimCamera, q: &[f64; 6], seed: u64) -> HardCa
             // The dark band lies behind the tube; in a band of its own colour the tube cannot
             // be told from the band at all, as if hidden: painted over it too.
             let keep = (mode == Hard::DarkBand).then_some(mask.as_slice());
+            if mode == Hard::OwnColourBand {
+                hidden = Some((centre, tangent, 0.5 * width));
+            }
             behind(&mut frame, keep, &paint);
             behind(&mut bg_scene, None, &paint);
         }
@@ -481,5 +530,6 @@ pub fn hard_case(mode: Hard, cam: &SimCamera, q: &[f64; 6], seed: u64) -> HardCa
         background,
         hint,
         truth: line,
+        hidden,
     }
 }
