@@ -23,7 +23,7 @@ mod hard;
 
 use common::{background, base_hint, camera, frame, max_distance, random_q, robot, truth};
 use ctr_analyze::segment::overlay;
-use ctr_analyze::{SegmentSettings, Segmenter};
+use ctr_analyze::{SegmentSettings, SegmentStatus, Segmenter};
 use ctr_bench::{CameraView, Scene};
 use hard::{Hard, hard_case};
 
@@ -34,11 +34,11 @@ fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut()
     let verbose = std::env::var_os("SEGMENT_SWEEP_VERBOSE").is_some();
     let save = std::env::var_os("SEGMENT_SWEEP_SAVE").map(std::path::PathBuf::from);
     println!(
-        "| mode | traced whole | ok but wrong | not segmented | median line error [px] | median tip error [px] |"
+        "| mode | traced whole | ok but wrong | not ok (of which low confidence) | median line error [px] | median tip error [px] |"
     );
     println!("|---|---:|---:|---:|---:|---:|");
     for &mode in modes {
-        let (mut whole, mut wrong, mut failed) = (0, 0, 0);
+        let (mut whole, mut wrong, mut failed, mut low) = (0, 0, 0, 0);
         let mut saved_wrong = 0;
         let mut line_errors = Vec::new();
         let mut tip_errors = Vec::new();
@@ -64,6 +64,9 @@ fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut()
                     .save_png(&name("-overlay"))
                     .unwrap();
             }
+            if s.status == SegmentStatus::LowConfidence {
+                low += 1;
+            }
             if !s.is_ok() {
                 failed += 1;
                 continue;
@@ -78,11 +81,12 @@ fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut()
                     ((t[0] - e[0]) * (e[0] - b[0]) + (t[1] - e[1]) * (e[1] - b[1])) / l
                 });
                 println!(
-                    "  {} #{k} ({:?}): line {line:.1} px, tip {tip:.1} px ({along:+.1} along), {} points, bridged {:?} \
+                    "  {} #{k} ({:?}): line {line:.1} px, tip {tip:.1} px ({along:+.1} along), {} points, confidence {:.2}, bridged {:?} \
                      ({} misbridged)",
                     mode.name(),
                     views[v],
                     s.centerline.len(),
+                    s.confidence,
                     s.bridged,
                     case.misbridged(&s)
                 );
@@ -101,7 +105,7 @@ fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut()
                 .map_or("–".to_owned(), |m| format!("{m:.1}"))
         };
         println!(
-            "| {} | {whole} / {count} | {wrong} | {failed} | {} | {} |",
+            "| {} | {whole} / {count} | {wrong} | {failed} ({low}) | {} | {} |",
             mode.name(),
             median(&mut line_errors),
             median(&mut tip_errors)

@@ -3,8 +3,8 @@
 //! segmenter fares on them is measured by `examples/segment_sweep.rs --mode all`.)
 
 use crate::common::{camera, random_q};
-use crate::hard::{Hard, hard_case};
-use ctr_analyze::BaseHint;
+use crate::hard::{Hard, HardCase, hard_case};
+use ctr_analyze::{BaseHint, SegmentSettings, SegmentStatus, Segmentation, Segmenter};
 use ctr_bench::CameraView;
 
 const Q: [f64; 6] = [50.0, 35.0, 20.0, 0.3, -0.4, 1.0];
@@ -81,7 +81,6 @@ fn every_hard_mode_renders_with_its_feature() {
 /// (fixed seed; `segment_sweep --mode shifted_background` measures 100 of 100).
 #[test]
 fn a_moved_and_brightened_camera_is_registered() {
-    use ctr_analyze::{SegmentSettings, Segmenter};
     let cams = [
         camera(CameraView::Yz, 640, 360, 80, 21),
         camera(CameraView::Xz, 640, 360, 80, 21),
@@ -109,7 +108,7 @@ fn a_moved_and_brightened_camera_is_registered() {
 /// and the whole robot traced on every one of 6 random configurations (fixed seed).
 #[test]
 fn without_a_base_a_dark_blob_at_the_border_is_not_the_robot() {
-    use ctr_analyze::{BaseChoice, SegmentSettings, Segmenter};
+    use ctr_analyze::BaseChoice;
     let cams = [
         camera(CameraView::Yz, 640, 360, 80, 21),
         camera(CameraView::Xz, 640, 360, 80, 21),
@@ -126,4 +125,112 @@ fn without_a_base_a_dark_blob_at_the_border_is_not_the_robot() {
         let (line, tip) = case.errors(&s);
         assert!(case.traced_whole(&s), "{k} {q:?}: {line} px, tip {tip} px");
     }
+}
+
+/// The traced-whole count of `mode` over `count` random configurations (fixed seed), the
+/// segmentations with their cases.
+fn sweep(mode: Hard, count: usize, seed: u64) -> Vec<(HardCase, Segmentation)> {
+    let cams = [
+        camera(CameraView::Yz, 640, 360, 80, 21),
+        camera(CameraView::Xz, 640, 360, 80, 21),
+    ];
+    let mut rng = ctr_rng::Rng::new(seed, 0);
+    (0..count)
+        .map(|k| {
+            let q = random_q(|| rng.uniform());
+            let mut case = hard_case(mode, &cams[k % 2], &q, seed * 100 + k as u64);
+            let seg = Segmenter::new(case.background.take().unwrap(), SegmentSettings::default())
+                .unwrap();
+            let s = seg.segment(case.frame.view(), &case.hint);
+            (case, s)
+        })
+        .collect()
+}
+
+/// A band of the tube's own colour hides 30-60 px of it: the trace bridges the band and goes
+/// on to the tip. Of 8 random configurations (fixed seed) at least 7 are traced whole (every
+/// measured point within 2 px, the tip within 5 px, no point measured deep inside the band,
+/// bridged points within 3 px of the truth), each with a bridged span; `segment_sweep --mode
+/// own_colour_band` measures 92-98 of 100.
+#[test]
+fn a_band_of_the_tubes_own_colour_is_bridged() {
+    let results = sweep(Hard::OwnColourBand, 8, 15);
+    let mut whole = 0;
+    for (k, (case, s)) in results.iter().enumerate() {
+        assert_eq!(s.evidence.len(), s.centerline.len(), "{k}");
+        if case.traced_whole(s) {
+            whole += 1;
+            assert!(
+                !s.bridged.is_empty(),
+                "{k}: traced across the band unbridged"
+            );
+            // Bridged points carry no evidence; the confidence is their complement's mean.
+            for b in &s.bridged {
+                assert!(s.evidence[b[0]..=b[1]].iter().all(|&e| e == 0.0), "{k}");
+            }
+            let mean = s.evidence.iter().sum::<f64>() / s.evidence.len() as f64;
+            assert!((s.confidence - mean).abs() < 1e-12, "{k}");
+        } else {
+            let (line, tip) = case.errors(s);
+            eprintln!("{k}: {:?}, line {line:.1} px, tip {tip:.1} px", s.status);
+        }
+    }
+    assert!(whole >= 7, "{whole} of 8 traced whole");
+}
+
+/// A 2 px light tube, 15 grey levels below a white dotted board, goes on 40-70 px past the
+/// robot's tip and ends on a dot: followed to its end. Of 8 random configurations (fixed
+/// seed) at least 7 are traced whole with the tip within 3 px of the true end (the issue's
+/// tolerance for the flat end); `segment_sweep --mode faint_tip` measures 96-98 of 100 within
+/// 5 px.
+#[test]
+fn a_faint_distal_tube_is_followed_to_its_end_on_a_dot() {
+    let results = sweep(Hard::FaintTip, 8, 16);
+    let within = results
+        .iter()
+        .filter(|(case, s)| case.traced_whole(s) && case.errors(s).1 <= 3.0)
+        .count();
+    for (k, (case, s)) in results.iter().enumerate() {
+        let (line, tip) = case.errors(s);
+        eprintln!("{k}: {:?}, line {line:.1} px, tip {tip:.1} px", s.status);
+    }
+    assert!(
+        within >= 7,
+        "{within} of 8 traced whole with the tip within 3 px"
+    );
+}
+
+/// With a higher `min_confidence` than a bridged trace reaches, the same trace comes back with
+/// status `low_confidence`: the centerline and its evidence are kept, `is_ok` is false.
+#[test]
+fn a_trace_below_the_minimum_confidence_is_low_confidence() {
+    let cam = camera(CameraView::Yz, 640, 360, 80, 21);
+    let mut case = hard_case(Hard::OwnColourBand, &cam, &Q, 7);
+    let bg = case.background.take().unwrap();
+    let plain = Segmenter::new(bg.clone(), SegmentSettings::default()).unwrap();
+    let s = plain.segment(case.frame.view(), &case.hint);
+    assert!(s.is_ok(), "{:?}", s.status);
+    assert!(
+        !s.bridged.is_empty() && s.confidence < 1.0,
+        "{}",
+        s.confidence
+    );
+    let strict = Segmenter::new(
+        bg,
+        SegmentSettings {
+            min_confidence: (s.confidence + 0.01).min(1.0),
+            ..SegmentSettings::default()
+        },
+    )
+    .unwrap();
+    let low = strict.segment(case.frame.view(), &case.hint);
+    assert_eq!(low.status, SegmentStatus::LowConfidence);
+    assert!(!low.is_ok() && low.has_centerline());
+    assert_eq!(low.centerline, s.centerline);
+    assert!(
+        low.detail
+            .as_deref()
+            .unwrap_or("")
+            .contains("min_confidence")
+    );
 }

@@ -28,6 +28,7 @@ fn config(inputs: Vec<PathBuf>, out: &Path) -> ReportConfig {
         segment: Default::default(),
         session_calibration: Default::default(),
         cameras: Vec::new(),
+        include_low_confidence: false,
     }
 }
 

@@ -43,6 +43,10 @@ pub struct ReportArgs {
     /// A fixed threshold on the background difference (0-255) instead of Otsu's.
     #[arg(long, value_parser = clap::value_parser!(u8).range(1..))]
     pub(super) threshold: Option<u8>,
+    /// Measure the frames whose segmentation has status low_confidence too (by default they
+    /// are counted in the notes and left out of the figures).
+    #[arg(long)]
+    pub(super) include_low_confidence: bool,
     /// Do not print the summary.
     #[arg(long)]
     pub(super) quiet: bool,
@@ -75,6 +79,7 @@ impl ReportArgs {
             },
             session_calibration: Default::default(),
             cameras: self.cameras.clone(),
+            include_low_confidence: self.include_low_confidence,
         }
     }
 }

@@ -165,6 +165,23 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
         if let Some(detail) = &seg.detail {
             outln!(out, "  {detail}");
         }
+        if seg.has_centerline() {
+            let spans: Vec<String> = seg
+                .bridged
+                .iter()
+                .map(|b| format!("{}-{}", b[0], b[1]))
+                .collect();
+            outln!(
+                out,
+                "  confidence {:.2}; bridged points: {}",
+                seg.confidence,
+                if spans.is_empty() {
+                    "none".to_owned()
+                } else {
+                    spans.join(", ")
+                }
+            );
+        }
         if let (Some(b), Some(t)) = (seg.base, seg.tip) {
             outln!(
                 out,

@@ -15,7 +15,7 @@ use ctr_formats::events::Phase;
 use ctr_robot::{ControllerKind, reduction_pct};
 use serde::Serialize;
 
-use super::measure::{CameraMeasure, lateral_motion_px};
+use super::measure::{CameraMeasure, FrameMeasure, lateral_motion_px};
 use super::plot_data::{CameraData, FrameSample, PhaseSpan, RunSeries, TargetData};
 use super::runs::RunKind;
 use super::{MeasuredRun, serialize_phase};
@@ -392,6 +392,7 @@ fn run_phase_rows(
             if figures.measured < figures.frames {
                 warn_unmeasured(r, cam, phase, figures, warnings);
             }
+            warn_bridged(r, cam, phase, warnings);
             rows.push(RunPhaseRow {
                 target: target.to_owned(),
                 run: r.run.name.clone(),
@@ -412,6 +413,41 @@ fn run_phase_rows(
         }
     }
     rows
+}
+
+/// Most frame indices listed in a warning.
+const LISTED_FRAMES: usize = 12;
+
+/// The note for the measured frames of `cam` in `phase` whose centerline was bridged across a
+/// gap in the evidence (their errors are over the other points), listing them.
+fn warn_bridged(r: &MeasuredRun, cam: &CameraMeasure, phase: Phase, warnings: &mut Warnings) {
+    let bridged: Vec<&FrameMeasure> = cam
+        .frames
+        .iter()
+        .filter(|f| f.phase == phase && f.errors.is_some() && !f.bridged.is_empty())
+        .collect();
+    if bridged.is_empty() {
+        return;
+    }
+    let spans: usize = bridged.iter().map(|f| f.bridged.len()).sum();
+    let mut listed: Vec<String> = bridged
+        .iter()
+        .take(LISTED_FRAMES)
+        .map(|f| f.index.to_string())
+        .collect();
+    if bridged.len() > LISTED_FRAMES {
+        listed.push(format!("... {} more", bridged.len() - LISTED_FRAMES));
+    }
+    warnings.push(
+        r.run.name.clone(),
+        format!(
+            "{}, {phase}: {} measured frames with {spans} bridged spans (the tube hidden or \
+             indistinguishable; errors over the other points): frames {}",
+            cam.camera,
+            bridged.len(),
+            listed.join(", ")
+        ),
+    );
 }
 
 /// The warning for the frames of `cam` in `phase` that were not measured, with their

@@ -13,7 +13,7 @@ use super::runs::Run;
 use crate::calibrate::Projection;
 use crate::error::Result;
 use crate::metrics::{ShapeErrors, shape_errors};
-use crate::segment::{SegmentSettings, Segmenter};
+use crate::segment::{SegmentSettings, SegmentStatus, Segmenter};
 use crate::session::{Session, segment_frames};
 
 /// A measured phase's window (log times, ns): from its start event to the next phase's start
@@ -181,6 +181,11 @@ pub struct FrameMeasure {
     pub errors: Option<ShapeErrors>,
     /// The segmented centerline (px), base first.
     pub centerline_px: Vec<[f64; 2]>,
+    /// Its spans bridged across gaps in the evidence (index ranges, inclusive): the errors
+    /// are over the other points.
+    pub bridged: Vec<[usize; 2]>,
+    /// The segmentation's confidence (0 to 1).
+    pub confidence: f64,
     /// The projected desired shape (px), base first.
     pub desired_px: Vec<[f64; 2]>,
 }
@@ -250,6 +255,7 @@ pub fn measure_camera(
     desired: &DesiredTimeline,
     phases: &[PhaseWindow],
     segment: &SegmentSettings,
+    include_low_confidence: bool,
 ) -> Result<CameraMeasure> {
     let frames = session.frames(camera)?;
     let background = session.background(camera, &frames)?;
@@ -271,8 +277,15 @@ pub fn measure_camera(
                 .at(f.log_time_nanos)
                 .map(|d| project_curve(&calibration.projection, d))
                 .unwrap_or_default();
-            let errors = shape_errors(&f.segmentation.centerline, &desired_px);
-            let status = if f.segmentation.is_ok() && desired_px.is_empty() {
+            let seg = &f.segmentation;
+            // Over the measured points only (not the bridged spans), and for a trace of low
+            // confidence only when asked.
+            let usable = seg.is_ok()
+                || (include_low_confidence && seg.status == SegmentStatus::LowConfidence);
+            let errors = usable
+                .then(|| shape_errors(&seg.measured_points(), &desired_px))
+                .flatten();
+            let status = if seg.has_centerline() && desired_px.is_empty() {
                 "no_desired_shape".to_owned()
             } else {
                 f.segmentation.status.key().to_owned()
@@ -283,6 +296,8 @@ pub fn measure_camera(
                 phase,
                 status,
                 errors,
+                bridged: f.segmentation.bridged,
+                confidence: f.segmentation.confidence,
                 centerline_px: f.segmentation.centerline,
                 desired_px,
             }
@@ -354,6 +369,7 @@ pub fn measure_run(
     desired_from: &Run,
     calibrations: &[(String, CalibrationUsed)],
     segment: &SegmentSettings,
+    include_low_confidence: bool,
     on_camera: &dyn Fn(),
 ) -> Result<RunMeasure> {
     let phases = phase_windows(&run.session)?;
@@ -367,6 +383,7 @@ pub fn measure_run(
             &desired,
             &phases,
             segment,
+            include_low_confidence,
         )
         .map_err(|e| e.for_camera(camera))?;
         cameras.push(m);

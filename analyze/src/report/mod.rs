@@ -78,6 +78,9 @@ pub struct ReportConfig {
     /// The camera to report per target, `(target, camera)`, where the choice by motion is
     /// not wanted.
     pub cameras: Vec<(String, String)>,
+    /// Whether frames segmented with status `low_confidence` are measured too (by default
+    /// they are counted and left out).
+    pub include_low_confidence: bool,
 }
 
 /// Progress of [`make_report`].
@@ -258,6 +261,7 @@ pub fn make_report(config: &ReportConfig, progress: &dyn Fn(ReportEvent<'_>)) ->
             desired_source(&runs, k),
             &calibrations[k],
             &config.segment,
+            config.include_low_confidence,
             &|| progress(ReportEvent::CameraDone { run: &run.name }),
         )?;
         measures.push(m);

@@ -23,6 +23,8 @@ const MAX_TURN_RAD: f64 = 0.45;
 /// Narrowest far side accepted, as a share of the near side's width: a thinner tube may
 /// come out from under the occluder (the tube around it ends there), a wider one may not.
 const MIN_WIDTH_RATIO: f64 = 0.3;
+/// Spacing of the probes along the arc (px), past its first 2 px.
+const ARC_STEP: usize = 2;
 /// Share of the verification steps that must find the tube.
 const VERIFY_SHARE: f64 = 0.7;
 
@@ -159,20 +161,30 @@ fn wrap(a: f64) -> f64 {
 /// resume there consistently with the curve (its true end is in the gap, or nothing is there).
 pub(crate) fn far_side(prober: &mut Prober<'_>, line: &[Point], gap: &Gap) -> Option<FarSide> {
     let w = gap.width_px.max(1.0);
-    // The line's end as traced wanders by a pixel or so from probe to probe: smoothed first.
-    let smoothed = curve::smooth(&curve::resample(line, 1.0), 1.0, END_SMOOTHING_PX);
+    // The line's end as traced wanders by a pixel or so from probe to probe: smoothed first
+    // (only the stretch the end's state is taken from).
+    let cum = curve::cumulative_length(line);
+    let total_in = *cum.last()?;
+    let from = cum.partition_point(|&c| c < total_in - (END_SPAN_PX + gap.cut_px + 20.0));
+    let tail = &line[from.saturating_sub(1)..];
+    let smoothed = curve::smooth(&curve::resample(tail, 1.0), 1.0, END_SMOOTHING_PX);
     let (end, dir, kappa) = end_state(&smoothed, gap.cut_px)?;
     let total = curve::length(&smoothed);
     let h0 = dir[1].atan2(dir[0]);
-    // The arc, 1 px steps: position and heading.
+    // The arc, 1 px steps: position and heading; probed every ARC_STEP px.
     let mut pos = end;
-    let mut k = 1usize;
+    let mut k = 0usize;
     let steps = gap.max_gap_px.floor() as usize;
     // Verification: follow the far side for this many 1 px steps.
     let verify_steps = (2.0 * w).max(10.0).ceil() as usize;
-    while k <= steps {
+    while k < steps {
+        k += 1;
         let h = h0 + kappa * (k as f64 - 0.5);
         pos = [pos[0] + h.cos(), pos[1] + h.sin()];
+        // The first `cut_px` of the arc retrace the line's own end: not a far side.
+        if (k as f64) <= gap.cut_px || (k % ARC_STEP != 0 && k > 2) {
+            continue;
+        }
         let heading = h0 + kappa * k as f64;
         let t = [heading.cos(), heading.sin()];
         let normal = [-t[1], t[0]];
@@ -216,7 +228,6 @@ pub(crate) fn far_side(prober: &mut Prober<'_>, line: &[Point], gap: &Gap) -> Op
                 }
             }
         }
-        k += 1;
     }
     None
 }

@@ -102,6 +102,11 @@ pub enum SegmentStatus {
     SizeMismatch,
     /// The frame could not be decoded (session frames only).
     DecodeFailed,
+    /// A centerline was found, but its evidence is weak
+    /// ([`Segmentation::confidence`] below [`SegmentSettings::min_confidence`]): much of it
+    /// bridged, or faint. The centerline is given; the report leaves such frames out unless
+    /// told otherwise.
+    LowConfidence,
 }
 
 impl SegmentStatus {
@@ -113,6 +118,7 @@ impl SegmentStatus {
             Self::TooShort => "too_short",
             Self::SizeMismatch => "size_mismatch",
             Self::DecodeFailed => "decode_failed",
+            Self::LowConfidence => "low_confidence",
         }
     }
 }
@@ -126,8 +132,15 @@ pub struct Segmentation {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub detail: Option<String>,
     /// The centerline (px, x right, y down, pixel centres at integers), base first, spaced
-    /// [`SegmentSettings::spacing_px`] apart; empty unless `ok`.
+    /// [`SegmentSettings::spacing_px`] apart; empty unless `ok` or `low_confidence`.
     pub centerline: Vec<[f64; 2]>,
+    /// The evidence of each centerline point, 0 to 1: the largest difference from the
+    /// background across the tube there over the threshold, capped at 1; 0 on a bridged span.
+    #[serde(default)]
+    pub evidence: Vec<f64>,
+    /// The mean of `evidence` (0 without a centerline).
+    #[serde(default)]
+    pub confidence: f64,
     /// Its length (px).
     pub length_px: f64,
     /// The first centerline point.
@@ -165,6 +178,8 @@ impl Segmentation {
             status,
             detail: Some(detail.into()),
             centerline: Vec::new(),
+            evidence: Vec::new(),
+            confidence: 0.0,
             length_px: 0.0,
             base: None,
             tip: None,
@@ -179,9 +194,27 @@ impl Segmentation {
         }
     }
 
-    /// Whether a centerline was found.
+    /// Whether a centerline was found with enough evidence (status `ok`).
     pub fn is_ok(&self) -> bool {
         self.status == SegmentStatus::Ok
+    }
+
+    /// Whether a centerline was found at all (`ok` or `low_confidence`).
+    pub fn has_centerline(&self) -> bool {
+        matches!(
+            self.status,
+            SegmentStatus::Ok | SegmentStatus::LowConfidence
+        )
+    }
+
+    /// The centerline points not in a bridged span (the measured ones).
+    pub fn measured_points(&self) -> Vec<[f64; 2]> {
+        self.centerline
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !self.bridged.iter().any(|b| b[0] <= *i && *i <= b[1]))
+            .map(|(_, p)| *p)
+            .collect()
     }
 }
 
@@ -393,9 +426,24 @@ impl Segmenter {
                     );
                 }
                 let bridged = bridge::bridged_spans(&line, &bridges, BRIDGE_TOLERANCE_PX);
+                let evidence = evidence(&diff, &line, &bridged, mean_width, f64::from(threshold));
+                let confidence = evidence.iter().sum::<f64>() / evidence.len() as f64;
+                let (status, detail) = if confidence < s.min_confidence {
+                    (
+                        SegmentStatus::LowConfidence,
+                        Some(format!(
+                            "confidence {confidence:.2} below min_confidence {}",
+                            s.min_confidence
+                        )),
+                    )
+                } else {
+                    (SegmentStatus::Ok, None)
+                };
                 Segmentation {
-                    status: SegmentStatus::Ok,
-                    detail: None,
+                    status,
+                    detail,
+                    evidence,
+                    confidence,
                     bridged,
                     base: line.first().copied(),
                     tip: line.last().copied(),
@@ -417,6 +465,38 @@ impl Segmenter {
             ),
         }
     }
+}
+
+/// The evidence of each point of `line` (0 to 1): the largest difference across the tube
+/// there (five samples over its `width`) over `threshold`, capped at 1; 0 on `bridged` spans.
+fn evidence(
+    diff: &Difference<'_>,
+    line: &[Point],
+    bridged: &[[usize; 2]],
+    width: f64,
+    threshold: f64,
+) -> Vec<f64> {
+    let tangents = curve::tangents(line, 2);
+    line.iter()
+        .zip(&tangents)
+        .enumerate()
+        .map(|(i, (p, t))| {
+            if bridged.iter().any(|b| b[0] <= i && i <= b[1]) {
+                return 0.0;
+            }
+            let peak = [-0.5, -0.25, 0.0, 0.25, 0.5]
+                .iter()
+                .filter_map(|f| {
+                    let o = f * width;
+                    let (x, y) = (p[0] - o * t[1], p[1] + o * t[0]);
+                    let (xi, yi) = (x.round(), y.round());
+                    (xi >= 0.0 && yi >= 0.0 && xi < diff.width as f64 && yi < diff.height as f64)
+                        .then(|| f64::from(diff.at(xi as usize, yi as usize)))
+                })
+                .fold(0.0, f64::max);
+            ((peak / threshold).min(1.0) * 100.0).round() / 100.0
+        })
+        .collect()
 }
 
 /// Base first: by the base's direction, or the tip being the end farther from the base, or

@@ -67,3 +67,28 @@ fn put(img: &mut RgbImage, x: f64, y: f64, colour: [u8; 3]) {
     let i = ((yi as usize) * img.width as usize + xi as usize) * 3;
     img.data[i..i + 3].copy_from_slice(&colour);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::segment::{SegmentStatus, Segmentation};
+
+    #[test]
+    fn bridged_spans_are_dashed_and_the_rest_solid() {
+        let data = vec![0u8; 60 * 10 * 3];
+        let image = ImageRef::new(60, 10, &data).unwrap();
+        let seg = Segmentation {
+            status: SegmentStatus::Ok,
+            centerline: (0..=25).map(|k| [2.0 * f64::from(k) + 5.0, 5.0]).collect(),
+            bridged: vec![[10, 20]],
+            ..Segmentation::failed(SegmentStatus::Ok, "")
+        };
+        let out = overlay(image, &seg);
+        let at = |x: usize| &out.data[(5 * 60 + x) * 3..(5 * 60 + x) * 3 + 3];
+        // Solid before the span (x = 5..25), dashes of 4 px along it (x = 25..45).
+        assert!((5..25).all(|x| at(x) == LINE));
+        let dashed: Vec<bool> = (26..45).map(|x| at(x) == BRIDGED).collect();
+        assert!(dashed.iter().any(|&d| d) && dashed.iter().any(|&d| !d));
+        assert!((26..45).all(|x| at(x) == BRIDGED || at(x) == [0, 0, 0]));
+    }
+}

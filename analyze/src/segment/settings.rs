@@ -74,6 +74,9 @@ pub struct SegmentSettings {
     /// off; a value at or above the ordinary threshold does nothing. Default 10 (sensor noise
     /// of a few grey levels stays under it).
     pub faint_threshold: u8,
+    /// A centerline whose confidence (the mean evidence of its points, 0 to 1; bridged points
+    /// count 0) is below this gets status `low_confidence` instead of `ok`. Default 0.6.
+    pub min_confidence: f64,
 }
 
 impl Default for SegmentSettings {
@@ -94,6 +97,7 @@ impl Default for SegmentSettings {
             register_gain: true,
             max_gap_px: 80.0,
             faint_threshold: 10,
+            min_confidence: 0.6,
         }
     }
 }
@@ -156,6 +160,12 @@ impl SegmentSettings {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(bad(field, format!("must be finite and >= 0, got {v}")));
             }
+        }
+        if !(0.0..=1.0).contains(&self.min_confidence) {
+            return Err(bad(
+                "min_confidence",
+                format!("must be in [0, 1], got {}", self.min_confidence),
+            ));
         }
         if self.min_area_fraction >= 1.0 {
             return Err(bad("min_area_fraction", "must be below 1".into()));
