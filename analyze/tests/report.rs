@@ -182,6 +182,24 @@ fn pixel_errors_agree_with_the_true_shape_and_the_tables_are_complete() {
         html.matches("<div class=\"table-scroll\"><table>").count()
     );
     assert!(html.matches("<table>").count() >= 3);
+    // What was measured, on the images: a strip per target, camera and run, shown in the page;
+    // each frame reduced to 320 px wide (640 / 2) and 7 frames at most (6 instants and the
+    // frame with the largest error), 4 px apart.
+    for cam in ["cam_xz", "cam_yz"] {
+        for controller in ["qp-shape", "dls"] {
+            let stem = format!("frames_target1_{cam}_{controller}");
+            assert!(html.contains(&format!("src=\"{stem}.png\"")), "{stem}");
+            let img = ctr_analyze::RgbImage::load(&dir.path().join(format!("{stem}.png"))).unwrap();
+            assert_eq!(img.height, 180, "{stem}");
+            let tiles = (img.width + 4) / 324;
+            assert!(
+                (6..=7).contains(&tiles) && (img.width + 4) % 324 == 0,
+                "{stem}: {}",
+                img.width
+            );
+        }
+    }
+    assert!(html.contains("largest error"));
 }
 
 #[test]

@@ -548,6 +548,8 @@ fn camera_data(group: &[&MeasuredRun], camera: &str, chosen: bool) -> CameraData
                 .frames
                 .iter()
                 .map(|f| FrameSample {
+                    index: f.index,
+                    bridged: f.bridged.clone(),
                     time_s: (f.log_time_nanos as f64 - run_t0 as f64) * 1e-9,
                     phase: f.phase,
                     error_px: f.errors.map(|e| e.max_px),

@@ -17,6 +17,7 @@ pub mod output;
 pub mod plot_data;
 pub mod plots;
 pub mod runs;
+pub mod strips;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

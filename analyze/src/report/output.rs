@@ -15,6 +15,7 @@ use serde_json::json;
 
 use super::build::{ReductionRow, ReportContent};
 use super::plots;
+use super::strips::{Strip, write_strips};
 use super::{MeasuredRun, ReportConfig};
 use crate::error::{AnalyzeError, Result};
 
@@ -343,7 +344,7 @@ fn html_table(t: &Table) -> String {
     s
 }
 
-fn html(b: &ReportContent, warnings: &Warnings) -> String {
+fn html(b: &ReportContent, warnings: &Warnings, strips: &[Strip]) -> String {
     let mut s = String::from(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
          <title>Shape-control report</title>\n<style>\n\
@@ -354,6 +355,7 @@ fn html(b: &ReportContent, warnings: &Warnings) -> String {
          th { background: #f2f2f2; }\n\
          td:first-child, th:first-child { text-align: left; }\n\
          figure { margin: 2em 0; } img { max-width: 100%; border: 1px solid #ddd; }\n\
+         img.strip { max-width: none; }\n\
          figcaption { font-size: 15px; margin-top: 0.4em; }\n\
          </style>\n</head>\n<body>\n<h1>Shape-control report: 2D pixel shape error</h1>\n",
     );
@@ -389,6 +391,23 @@ fn html(b: &ReportContent, warnings: &Warnings) -> String {
              <figcaption>{c} (<a href=\"{stem}.svg\">SVG</a>)</figcaption></figure>",
             c = html_escape(&caption)
         );
+    }
+    if !strips.is_empty() {
+        s.push_str(
+            "<h2>What was measured</h2>\n<p>Per target, camera and run: the frames of the \
+             shapes figure's instants and the frame with the largest error, with the segmented \
+             centerline and the projected desired shape drawn over them.</p>\n",
+        );
+        for strip in strips {
+            let _ = writeln!(
+                s,
+                "<figure><div class=\"table-scroll\"><a href=\"{stem}.png\">\
+                 <img class=\"strip\" src=\"{stem}.png\" alt=\"{c}\"></a></div>\
+                 <figcaption>{c}</figcaption></figure>",
+                stem = strip.stem,
+                c = html_escape(&strip.caption)
+            );
+        }
     }
     s.push_str("</body>\n</html>\n");
     s
@@ -457,6 +476,11 @@ pub fn write_all(
         files.push(dir.join(format!("{stem}.png")));
         files.push(dir.join(format!("{stem}.svg")));
     }
-    files.push(write_text(&dir.join("index.html"), &html(b, warnings))?);
+    let strips = write_strips(dir, runs, &b.targets)?;
+    files.extend(strips.iter().map(|s| dir.join(format!("{}.png", s.stem))));
+    files.push(write_text(
+        &dir.join("index.html"),
+        &html(b, warnings, &strips),
+    )?);
     Ok(files)
 }

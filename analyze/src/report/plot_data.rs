@@ -70,6 +70,8 @@ pub struct RunSeries {
 /// One frame of a run.
 #[derive(Clone, Debug, Serialize)]
 pub struct FrameSample {
+    /// Index of the frame on its camera's topic.
+    pub index: usize,
     /// Time (s since `navigation_start`).
     pub time_s: f64,
     /// The phase it belongs to (serialized by name).
@@ -80,6 +82,8 @@ pub struct FrameSample {
     pub error_px: Option<f64>,
     /// The segmented centerline (px), base first; empty if segmentation failed.
     pub centerline_px: Vec<[f64; 2]>,
+    /// Its spans bridged across gaps in the evidence (index ranges, inclusive).
+    pub bridged: Vec<[usize; 2]>,
     /// The desired shape projected into the image (px), base first.
     pub desired_px: Vec<[f64; 2]>,
 }

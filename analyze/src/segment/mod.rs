@@ -32,7 +32,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 pub use background::{Background, MAX_MEDIAN_FRAMES};
-pub use overlay::overlay;
+pub use overlay::{draw_centerline, overlay};
 pub use register::Registration;
 pub use settings::{SegmentSettings, Threshold};
 

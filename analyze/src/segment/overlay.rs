@@ -19,33 +19,7 @@ pub fn overlay(image: ImageRef<'_>, seg: &Segmentation) -> RgbImage {
         height: image.height,
         data: image.data.to_vec(),
     };
-    // Arclength along the bridged spans, for the dashes.
-    let mut dash_s = 0.0;
-    for (i, w) in seg.centerline.windows(2).enumerate() {
-        let (a, b) = (w[0], w[1]);
-        let bridged = seg.bridged.iter().any(|s| s[0] <= i && i < s[1]);
-        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
-        let n = (len * 4.0).ceil().max(1.0) as usize;
-        for k in 0..=n {
-            let t = k as f64 / n as f64;
-            let colour = if !bridged {
-                LINE
-            } else if (dash_s + t * len).rem_euclid(2.0 * DASH_PX) < DASH_PX {
-                BRIDGED
-            } else {
-                continue;
-            };
-            put(
-                &mut out,
-                a[0] + (b[0] - a[0]) * t,
-                a[1] + (b[1] - a[1]) * t,
-                colour,
-            );
-        }
-        if bridged {
-            dash_s += len;
-        }
-    }
+    draw_centerline(&mut out, &seg.centerline, &seg.bridged, LINE);
     let r = (f64::from(image.width) / 160.0).max(4.0);
     for (p, colour) in [(seg.base, BASE), (seg.tip, TIP)] {
         if let Some(p) = p {
@@ -57,6 +31,38 @@ pub fn overlay(image: ImageRef<'_>, seg: &Segmentation) -> RgbImage {
         }
     }
     out
+}
+
+/// Draws `line` on `img` in `colour`, its `bridged` spans (index ranges, inclusive) dashed
+/// in yellow.
+pub fn draw_centerline(
+    img: &mut RgbImage,
+    line: &[[f64; 2]],
+    bridged: &[[usize; 2]],
+    colour: [u8; 3],
+) {
+    // Arclength along the bridged spans, for the dashes.
+    let mut dash_s = 0.0;
+    for (i, w) in line.windows(2).enumerate() {
+        let (a, b) = (w[0], w[1]);
+        let is_bridged = bridged.iter().any(|s| s[0] <= i && i < s[1]);
+        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+        let n = (len * 4.0).ceil().max(1.0) as usize;
+        for k in 0..=n {
+            let t = k as f64 / n as f64;
+            let c = if !is_bridged {
+                colour
+            } else if (dash_s + t * len).rem_euclid(2.0 * DASH_PX) < DASH_PX {
+                BRIDGED
+            } else {
+                continue;
+            };
+            put(img, a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t, c);
+        }
+        if is_bridged {
+            dash_s += len;
+        }
+    }
 }
 
 fn put(img: &mut RgbImage, x: f64, y: f64, colour: [u8; 3]) {

@@ -119,6 +119,7 @@ mod shapes;
 pub use commands::plot_commands_3d;
 pub use error::plot_error_over_time;
 pub use shapes::plot_shapes;
+pub(crate) use shapes::{frames_at, shape_instants};
 
 #[cfg(test)]
 mod tests {
@@ -182,6 +183,8 @@ mod tests {
                         .collect();
                     let segmented = i != 3;
                     FrameSample {
+                        index: i,
+                        bridged: Vec::new(),
                         time_s: t,
                         phase,
                         error_px: segmented.then_some(error),

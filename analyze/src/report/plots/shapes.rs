@@ -23,7 +23,7 @@ pub(super) fn has_centerline(frame: &FrameSample) -> bool {
 }
 
 /// The instants to draw: evenly spaced over the target's time span.
-pub(super) fn shape_instants(data: &TargetData) -> Vec<f64> {
+pub(crate) fn shape_instants(data: &TargetData) -> Vec<f64> {
     match time_span(data) {
         None => Vec::new(),
         Some((lo, hi)) if hi - lo < 1e-9 => vec![lo],
@@ -36,7 +36,7 @@ pub(super) fn shape_instants(data: &TargetData) -> Vec<f64> {
 /// The frames of `run` drawn for `instants`: for each, the nearest frame with a centerline,
 /// with the index of the instant (a frame nearest to several instants is drawn once, for the
 /// last of them).
-pub(super) fn frames_at<'a>(run: &'a RunSeries, instants: &[f64]) -> Vec<(usize, &'a FrameSample)> {
+pub(crate) fn frames_at<'a>(run: &'a RunSeries, instants: &[f64]) -> Vec<(usize, &'a FrameSample)> {
     let candidates: Vec<&FrameSample> = run
         .frames
         .iter()
