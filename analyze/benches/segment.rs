@@ -62,7 +62,7 @@ fn bench(c: &mut Criterion) {
     });
     // The same without registering the background (what it costs).
     let unregistered = Segmenter::new(
-        full.segmenter.background().clone(),
+        full.segmenter.background().unwrap().clone(),
         SegmentSettings {
             register_max_shift_px: 0,
             register_gain: false,

@@ -34,11 +34,11 @@ fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut()
     let verbose = std::env::var_os("SEGMENT_SWEEP_VERBOSE").is_some();
     let save = std::env::var_os("SEGMENT_SWEEP_SAVE").map(std::path::PathBuf::from);
     println!(
-        "| mode | traced whole | ok but wrong | not ok (of which low confidence) | median line error [px] | median tip error [px] |"
+        "| mode | traced whole | ok but wrong | not ok (low confidence: right) | median line error [px] | median tip error [px] |"
     );
     println!("|---|---:|---:|---:|---:|---:|");
     for &mode in modes {
-        let (mut whole, mut wrong, mut failed, mut low) = (0, 0, 0, 0);
+        let (mut whole, mut wrong, mut failed, mut low, mut low_right) = (0, 0, 0, 0, 0);
         let mut saved_wrong = 0;
         let mut line_errors = Vec::new();
         let mut tip_errors = Vec::new();
@@ -46,12 +46,11 @@ fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut()
             let q = random_q(&mut *uniform);
             let v = usize::from(uniform() < 0.5);
             let mut case = hard_case(mode, &cameras[v], &q, seed * 1_000_003 + k as u64);
-            let Some(bg) = case.background.take() else {
-                // Today's segmenter needs a background.
-                failed += 1;
-                continue;
-            };
-            let seg = Segmenter::new(bg, SegmentSettings::default()).unwrap();
+            let seg = match case.background.take() {
+                Some(bg) => Segmenter::new(bg, SegmentSettings::default()),
+                None => Segmenter::without_background(SegmentSettings::default()),
+            }
+            .unwrap();
             let s = seg.segment(case.frame.view(), &case.hint);
             let keep =
                 k < SAVED_PER_MODE || (!case.traced_whole(&s) && saved_wrong < SAVED_PER_MODE);
@@ -66,6 +65,14 @@ fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut()
             }
             if s.status == SegmentStatus::LowConfidence {
                 low += 1;
+                // Whether the trace would have been right.
+                let (line, tip) = case.errors(&s);
+                if line <= hard::TRACED_LINE_PX
+                    && tip <= hard::TRACED_TIP_PX
+                    && case.misbridged(&s) == 0
+                {
+                    low_right += 1;
+                }
             }
             if !s.is_ok() {
                 failed += 1;
@@ -105,7 +112,7 @@ fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut()
                 .map_or("–".to_owned(), |m| format!("{m:.1}"))
         };
         println!(
-            "| {} | {whole} / {count} | {wrong} | {failed} ({low}) | {} | {} |",
+            "| {} | {whole} / {count} | {wrong} | {failed} ({low}: {low_right}) | {} | {} |",
             mode.name(),
             median(&mut line_errors),
             median(&mut tip_errors)

@@ -71,6 +71,6 @@ pub use error::{AnalyzeError, Result};
 pub use image_io::{ImageRef, RgbImage};
 pub use segment::{
     Background, BaseChoice, BaseHint, SegmentSettings, SegmentStatus, Segmentation, Segmenter,
-    Threshold,
+    Threshold, TracedBy,
 };
 pub use session::{BaseSource, CameraSegmentation, FrameSegmentation, Session};

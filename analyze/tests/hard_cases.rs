@@ -234,3 +234,81 @@ fn a_trace_below_the_minimum_confidence_is_low_confidence() {
             .contains("min_confidence")
     );
 }
+
+/// The background frames already show the robot's first 15 mm, so nothing differs at the
+/// base: the robot is traced in the frame itself from the base (by its contrast) and by the
+/// difference from where that shows the tube. Of 8 random configurations (fixed seed) at least
+/// 7 are traced whole with status `ok`, each by contrast then difference; `segment_sweep
+/// --mode base_in_background` measures 96 of 100 (the other 4 right but `low_confidence`).
+#[test]
+fn a_background_that_shows_the_base_is_traced_through() {
+    use ctr_analyze::TracedBy;
+    let results = sweep(Hard::BaseInBackground, 8, 17);
+    let mut whole = 0;
+    for (k, (case, s)) in results.iter().enumerate() {
+        let (line, tip) = case.errors(s);
+        eprintln!(
+            "{k}: {:?} {:?}, line {line:.1} px, tip {tip:.1} px",
+            s.status, s.traced_by
+        );
+        if case.traced_whole(s) {
+            assert_eq!(s.traced_by, TracedBy::ContrastThenDifference, "{k}");
+            whole += 1;
+        }
+    }
+    assert!(whole >= 7, "{whole} of 8 traced whole");
+}
+
+/// Without a background the robot is traced in the frame alone, from the base along its
+/// direction, and the result is `low_confidence` (a line of the scene is as much a ridge as the
+/// tube): never `ok`. Of 8 random configurations (fixed seed) at least 2 of those traces are
+/// right all the same (`segment_sweep --mode no_background`: 32 of 100). Without the base's
+/// direction there is nothing to start from: `no_robot`, saying so.
+#[test]
+fn without_a_background_the_frame_alone_is_traced_at_low_confidence() {
+    use ctr_analyze::TracedBy;
+    let cams = [
+        camera(CameraView::Yz, 640, 360, 80, 21),
+        camera(CameraView::Xz, 640, 360, 80, 21),
+    ];
+    let seg = Segmenter::without_background(SegmentSettings::default()).unwrap();
+    assert!(seg.background().is_none());
+    let mut rng = ctr_rng::Rng::new(18, 0);
+    let mut right = 0;
+    for k in 0..8 {
+        let q = random_q(|| rng.uniform());
+        let case = hard_case(Hard::NoBackground, &cams[k % 2], &q, 1800 + k as u64);
+        let s = seg.segment(case.frame.view(), &case.hint);
+        assert_eq!(
+            s.status,
+            SegmentStatus::LowConfidence,
+            "{k}: {:?}",
+            s.detail
+        );
+        assert_eq!(s.traced_by, TracedBy::Contrast);
+        assert!(
+            s.confidence <= 0.5 && s.has_centerline(),
+            "{k}: {}",
+            s.confidence
+        );
+        let (line, tip) = case.errors(&s);
+        if line <= 2.0 && tip <= 5.0 {
+            right += 1;
+        }
+    }
+    assert!(right >= 2, "{right} of 8 right");
+    let case = hard_case(Hard::NoBackground, &cams[0], &Q, 3);
+    let BaseHint::Pixel { x, y, .. } = case.hint else {
+        panic!("the hard cases give the base");
+    };
+    let s = seg.segment(
+        case.frame.view(),
+        &BaseHint::Pixel {
+            x,
+            y,
+            direction: None,
+        },
+    );
+    assert_eq!(s.status, SegmentStatus::NoRobot);
+    assert!(s.detail.unwrap().contains("direction"));
+}

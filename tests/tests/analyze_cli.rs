@@ -90,6 +90,25 @@ fn segment_prints_a_base_first_centerline_as_json_and_draws_an_overlay() {
     let out = text(&o.stdout);
     assert!(out.lines().next().unwrap().contains(": ok ("), "{out}");
     assert!(out.lines().count() > 100);
+    // Without a background, from the base along its direction: traced by the frame's own
+    // contrast, at low confidence (exit 1), the centerline given with its evidence.
+    let o = run(&[
+        "segment",
+        &img,
+        "--base",
+        &base_arg,
+        "--direction",
+        "1,0",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["status"], "low_confidence");
+    assert_eq!(v["traced_by"], "contrast");
+    let line: Vec<[f64; 2]> = serde_json::from_value(v["centerline"].clone()).unwrap();
+    let evidence: Vec<f64> = serde_json::from_value(v["evidence"].clone()).unwrap();
+    assert!(line.len() > 20 && evidence.len() == line.len());
+    assert!(v["confidence"].as_f64().unwrap() <= 0.5);
 }
 
 #[test]

@@ -16,13 +16,19 @@ use ctr_cli_support::outln;
 pub struct SegmentArgs {
     /// The image (JPEG or PNG). Not with --session.
     pub(super) image: Option<PathBuf>,
-    /// The background: an image of the same scene without the robot.
+    /// The background: an image of the same scene without the robot. Without it (an IMAGE
+    /// alone) the robot is traced in the image itself from --base along --direction, and the
+    /// result is low_confidence.
     #[arg(long, value_name = "IMAGE")]
     pub(super) background: Option<PathBuf>,
     /// The base (insertion point) pixel, `X,Y`. Without it the robot is taken to enter from
     /// the image's left edge (for a session frame: the recorded calibration gives it).
     #[arg(long, value_name = "X,Y", value_parser = parse_point)]
     pub(super) base: Option<[f64; 2]>,
+    /// The image direction the robot leaves the base in, `DX,DY` (need not be unit; e.g.
+    /// `1,0` for a robot entering from the left). Needed without --background.
+    #[arg(long, value_name = "DX,DY", value_parser = parse_point, requires = "base")]
+    pub(super) direction: Option<[f64; 2]>,
     /// Take the image from this session file instead (with --camera and --frame).
     #[arg(
         long,
@@ -91,7 +97,7 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
     let base_arg = args.base.map(|[x, y]| BaseHint::Pixel {
         x,
         y,
-        direction: None,
+        direction: args.direction,
     });
     let (image, background, base, source) = if let Some(path) = &args.session {
         let camera = args.camera.as_deref().unwrap_or_default();
@@ -107,10 +113,10 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
             );
         };
         let image = RgbImage::decode(&format!("{} frame {}", camera, args.frame), &frame.msg.data)?;
-        let background = match &args.background {
+        let background = Some(match &args.background {
             Some(p) => Background::from_image(RgbImage::load(p)?),
             None => session.background(camera, &frames)?,
-        };
+        });
         let base = match base_arg {
             Some(b) => b,
             None => session.base_hint(camera, &BaseSource::Recorded)?,
@@ -126,14 +132,16 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
             bail!("give an IMAGE (with --background) or --session, --camera and --frame");
         };
         let image = RgbImage::load(path)?;
-        let Some(bg) = &args.background else {
-            bail!(
-                "{}: a background is needed: --background IMAGE (the same view without the \
-                 robot), or take the frame from a session with --session",
+        let background = match &args.background {
+            Some(bg) => Some(Background::from_image(RgbImage::load(bg)?)),
+            None if args.direction.is_some() => None,
+            None => bail!(
+                "{}: a background is needed (--background IMAGE, the same view without the \
+                 robot), or the base and its direction to trace the image alone (--base X,Y \
+                 --direction DX,DY), or take the frame from a session with --session",
                 path.display()
-            );
+            ),
         };
-        let background = Background::from_image(RgbImage::load(bg)?);
         (
             image,
             background,
@@ -141,8 +149,13 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
             path.display().to_string(),
         )
     };
-    background.check_size(&image.view())?;
-    let segmenter = Segmenter::new(background, settings)?;
+    if let Some(bg) = &background {
+        bg.check_size(&image.view())?;
+    }
+    let segmenter = match background {
+        Some(bg) => Segmenter::new(bg, settings)?,
+        None => Segmenter::without_background(settings)?,
+    };
     let seg = segmenter.segment(image.view(), &base);
     if let Some(out) = &args.overlay {
         overlay(image.view(), &seg)

@@ -253,6 +253,16 @@ impl<'a> CachedDifference<'a> {
         }
     }
 
+    /// The image's width (px).
+    pub fn width(&self) -> usize {
+        self.diff.width
+    }
+
+    /// The image's height (px).
+    pub fn height(&self) -> usize {
+        self.diff.height
+    }
+
     #[inline]
     fn ensure(&mut self, bx: usize, by: usize) {
         let k = by * self.blocks_x + bx;

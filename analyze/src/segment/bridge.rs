@@ -20,9 +20,10 @@ const CONE_SLOPE: f64 = 0.15;
 const MAX_CURVATURE_PER_PX: f64 = 1.0 / 60.0;
 /// Largest angle (rad) between the far side's direction and the arc's there.
 const MAX_TURN_RAD: f64 = 0.45;
-/// Narrowest far side accepted, as a share of the near side's width: a thinner tube may
-/// come out from under the occluder (the tube around it ends there), a wider one may not.
-const MIN_WIDTH_RATIO: f64 = 0.3;
+/// Narrowest far side accepted by default, as a share of the near side's width: a thinner
+/// tube may come out from under the occluder (the tube around it ends there), a wider one
+/// may not.
+pub(crate) const MIN_WIDTH_RATIO: f64 = 0.3;
 /// Spacing of the probes along the arc (px), past its first 2 px.
 const ARC_STEP: usize = 2;
 /// Share of the verification steps that must find the tube.
@@ -44,6 +45,8 @@ pub(crate) struct Gap {
     pub cut_px: f64,
     /// How many times its flanks' level the far side's peak must reach (0: any).
     pub line_contrast: f64,
+    /// Narrowest far side accepted, as a share of `width_px`.
+    pub min_width_ratio: f64,
 }
 
 /// The far side of a gap.
@@ -195,7 +198,7 @@ pub(crate) fn far_side(prober: &mut Prober<'_>, line: &[Point], gap: &Gap) -> Op
         let probe = prober
             .across_smoothed(pos, normal, range, search, gap.threshold, true)
             .filter(|p| {
-                p.width >= MIN_WIDTH_RATIO * w
+                p.width >= gap.min_width_ratio * w
                     && p.width <= 1.5 * w
                     && p.peak >= gap.line_contrast * p.flank
             });

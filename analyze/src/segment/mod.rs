@@ -12,12 +12,17 @@
 //!    tube's half-peak edges (`refine.rs`), outliers dropped, smoothed by arclength; the tube
 //!    followed past the skeleton's end, across gaps in its evidence (`bridge.rs`), and the tip
 //!    found along the end tangent (`trace.rs`);
-//! 5. the curve cut at the base and resampled.
+//! 5. the curve cut at the base and resampled, each point's evidence and the confidence.
+//!
+//! Where nothing differs from the background at the base (the background shows the robot
+//! there), or there is no background, the robot is traced in the frame alone from the base by
+//! its contrast (`contrast.rs`), and by the difference from where that shows the tube.
 //!
 //! A frame in which no robot is found gets a [`SegmentStatus`], never an error or a panic.
 
 mod background;
 mod bridge;
+mod contrast;
 mod mask;
 mod overlay;
 mod path;
@@ -85,6 +90,22 @@ pub enum BaseChoice {
     /// Not given ([`BaseHint::LeftEdge`]): the thinnest of the largest components, base at its
     /// end nearer the left edge.
     LeftEdgeThinnest,
+}
+
+/// What a centerline was traced by.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TracedBy {
+    /// The difference from the background (where the frame differs, the robot is).
+    #[default]
+    Difference,
+    /// The frame alone: the tube's contrast against its surroundings, followed from the base
+    /// (no background given, or none that differs at the base). Each point's evidence is at
+    /// most 0.5, so such a trace is `low_confidence` at the default `min_confidence`.
+    Contrast,
+    /// The frame alone from the base (the background already shows the robot there), then
+    /// the difference from the background from where it shows the tube.
+    ContrastThenDifference,
 }
 
 /// How the segmentation of a frame ended.
@@ -162,6 +183,9 @@ pub struct Segmentation {
     /// How the base was found.
     #[serde(default)]
     pub base_choice: BaseChoice,
+    /// What the centerline was traced by.
+    #[serde(default)]
+    pub traced_by: TracedBy,
     /// The spans of `centerline` interpolated across gaps in the evidence (index ranges,
     /// inclusive): the tube is hidden there or indistinguishable from its background, so these
     /// points are not measurements.
@@ -189,6 +213,7 @@ impl Segmentation {
             component_px: 0,
             registration: Registration::IDENTITY,
             base_choice: BaseChoice::Given,
+            traced_by: TracedBy::Difference,
             bridged: Vec::new(),
             elapsed_ms: 0.0,
         }
@@ -222,7 +247,7 @@ impl Segmentation {
 /// segmenter serves every thread.
 #[derive(Clone, Debug)]
 pub struct Segmenter {
-    background: Background,
+    background: Option<Background>,
     settings: SegmentSettings,
 }
 
@@ -235,7 +260,22 @@ impl Segmenter {
     pub fn new(background: Background, settings: SegmentSettings) -> Result<Self> {
         settings.validate()?;
         Ok(Self {
-            background,
+            background: Some(background),
+            settings,
+        })
+    }
+
+    /// A segmenter without a background: the robot is traced in each frame alone, from the
+    /// base (which must be given with its direction, [`BaseHint::Pixel`]), by its contrast
+    /// against its surroundings, at lower confidence.
+    ///
+    /// # Errors
+    ///
+    /// [`crate::AnalyzeError::BadSetting`] for invalid settings.
+    pub fn without_background(settings: SegmentSettings) -> Result<Self> {
+        settings.validate()?;
+        Ok(Self {
+            background: None,
             settings,
         })
     }
@@ -245,15 +285,19 @@ impl Segmenter {
         &self.settings
     }
 
-    /// The background.
-    pub fn background(&self) -> &Background {
-        &self.background
+    /// The background, if one was given.
+    pub fn background(&self) -> Option<&Background> {
+        self.background.as_ref()
     }
 
     /// Segments one frame.
     pub fn segment(&self, image: ImageRef<'_>, base: &BaseHint) -> Segmentation {
         let start = Instant::now();
-        let mut out = match self.background.check_size(&image) {
+        let checked = match &self.background {
+            Some(bg) => bg.check_size(&image),
+            None => Ok(()),
+        };
+        let mut out = match checked {
             Ok(()) => self.run(image, base),
             Err(e) => Segmentation::failed(SegmentStatus::SizeMismatch, e.to_string()),
         };
@@ -262,9 +306,207 @@ impl Segmenter {
     }
 
     fn run(&self, image: ImageRef<'_>, base: &BaseHint) -> Segmentation {
+        let Some(background) = &self.background else {
+            return self.run_contrast(image, base);
+        };
+        let seg = self.run_difference(image, base, background);
+        // Nothing differs from the background at the base (it may show the robot there):
+        // the robot traced in the frame itself from the base, and by the difference from
+        // where that shows it.
+        if seg.status == SegmentStatus::NoRobot
+            && matches!(
+                base,
+                BaseHint::Pixel {
+                    direction: Some(_),
+                    ..
+                }
+            )
+        {
+            let traced = self.run_contrast(image, base);
+            if traced.has_centerline() {
+                let joined = self.join_difference(image, background, &seg, &traced);
+                return Segmentation {
+                    registration: seg.registration,
+                    ..joined.unwrap_or(traced)
+                };
+            }
+        }
+        seg
+    }
+
+    /// The contrast trace `traced` (from the base) continued by the difference from
+    /// `background` (registered and thresholded as in `diff_run`) from where the difference
+    /// shows the tube; `None` if it does not.
+    fn join_difference(
+        &self,
+        image: ImageRef<'_>,
+        background: &Background,
+        diff_run: &Segmentation,
+        traced: &Segmentation,
+    ) -> Option<Segmentation> {
         let s = &self.settings;
         let (w, h) = (image.width as usize, image.height as usize);
-        let bg = self.background.image();
+        let bg = background.image();
+        let diff = Difference::registered(image.data, &bg.data, w, h, &diff_run.registration);
+        let threshold = f64::from(diff_run.threshold);
+        let width = traced.mean_width_px?;
+        let line_c = curve::resample(&traced.centerline, 1.0);
+        let mut prober = refine::Prober::new(diff);
+        let (k, width_d) = contrast::switch_point(&mut prober, &line_c, width, threshold)?;
+        let tracing = trace::Tracing {
+            sigma_px: s.smoothing_px,
+            max_half_px: s.max_half_width_for(image.width),
+            threshold,
+            step_px: 1.0,
+            width_estimate_px: width_d,
+            max_gap_px: s.max_gap_px,
+            faint_threshold: f64::from(s.faint_threshold),
+            min_far_width_ratio: bridge::MIN_WIDTH_RATIO,
+        };
+        let (line, bridges) =
+            trace::follow_to_tip(&mut prober, line_c[..=k.max(1)].to_vec(), width_d, &tracing)?;
+        let line = curve::resample(&line, s.spacing_px);
+        if line.len() < 2 || curve::length(&line) < s.min_length_px {
+            return None;
+        }
+        // The contrast trace's bridges before the switch, and the difference trace's after.
+        let mut all: Vec<Vec<Point>> = contrast_bridges(traced)
+            .into_iter()
+            .filter(|b| {
+                b.iter()
+                    .all(|p| curve::distance_to_polyline(&line_c[..=k], *p) < 1.0)
+            })
+            .collect();
+        all.extend(bridges);
+        let bridged = bridge::bridged_spans(&line, &all, BRIDGE_TOLERANCE_PX);
+        let by_difference = evidence(&diff, &line, &bridged, width_d, threshold);
+        let by_contrast = contrast::evidence(
+            image,
+            &line,
+            &bridged,
+            width,
+            f64::from(s.contrast_threshold),
+        );
+        let evidence = by_difference
+            .iter()
+            .zip(&by_contrast)
+            .map(|(a, b)| a.max(*b))
+            .collect();
+        Some(Segmentation {
+            mean_width_px: Some(width_d),
+            threshold: diff_run.threshold,
+            coarse_step_px: diff_run.coarse_step_px,
+            traced_by: TracedBy::ContrastThenDifference,
+            ..self.found(line, bridged, evidence)
+        })
+    }
+
+    /// The robot traced by its contrast in the frame alone, from the base ([`contrast.rs`]).
+    fn run_contrast(&self, image: ImageRef<'_>, base: &BaseHint) -> Segmentation {
+        let s = &self.settings;
+        let BaseHint::Pixel {
+            x,
+            y,
+            direction: Some(direction),
+        } = base
+        else {
+            return Segmentation::failed(
+                SegmentStatus::NoRobot,
+                "no background difference at the base, and tracing the frame alone needs the \
+                 base and its direction (the insertion point through a calibration)",
+            );
+        };
+        let threshold = f64::from(s.contrast_threshold);
+        let tracing = trace::Tracing {
+            sigma_px: s.smoothing_px,
+            max_half_px: s.max_half_width_for(image.width),
+            threshold,
+            step_px: 1.0,
+            width_estimate_px: 0.0,
+            max_gap_px: s.max_gap_px,
+            // In the frame alone every thin line of the scene is a faint continuation and a far
+            // side: none is followed, and the far side must be about as wide as the tube.
+            faint_threshold: 0.0,
+            min_far_width_ratio: contrast::MIN_FAR_WIDTH_RATIO,
+        };
+        let fail = |status, detail: &str| Segmentation {
+            threshold: s.contrast_threshold,
+            traced_by: TracedBy::Contrast,
+            ..Segmentation::failed(status, detail)
+        };
+        let Some((line, bridges, width)) =
+            contrast::trace_from_base(image, [*x, *y], *direction, &tracing)
+        else {
+            return fail(
+                SegmentStatus::NoRobot,
+                "no tube leaves the base along its direction in the frame",
+            );
+        };
+        let line = curve::resample(&line, s.spacing_px);
+        let length_px = curve::length(&line);
+        if line.len() < 2 || length_px < s.min_length_px {
+            return fail(
+                SegmentStatus::TooShort,
+                "the tube traced from the base is too short",
+            );
+        }
+        let bridged = bridge::bridged_spans(&line, &bridges, BRIDGE_TOLERANCE_PX);
+        let evidence = contrast::evidence(image, &line, &bridged, width, threshold);
+        Segmentation {
+            mean_width_px: Some(width),
+            threshold: s.contrast_threshold,
+            traced_by: TracedBy::Contrast,
+            ..self.found(line, bridged, evidence)
+        }
+    }
+
+    /// A centerline with its evidence: status `ok`, or `low_confidence` below
+    /// [`SegmentSettings::min_confidence`].
+    fn found(
+        &self,
+        line: Vec<Point>,
+        bridged: Vec<[usize; 2]>,
+        evidence: Vec<f64>,
+    ) -> Segmentation {
+        let confidence = if evidence.is_empty() {
+            0.0
+        } else {
+            evidence.iter().sum::<f64>() / evidence.len() as f64
+        };
+        let min = self.settings.min_confidence;
+        let (status, detail) = if confidence < min {
+            (
+                SegmentStatus::LowConfidence,
+                Some(format!(
+                    "confidence {confidence:.2} below min_confidence {min}"
+                )),
+            )
+        } else {
+            (SegmentStatus::Ok, None)
+        };
+        Segmentation {
+            status,
+            detail,
+            evidence,
+            confidence,
+            bridged,
+            base: line.first().copied(),
+            tip: line.last().copied(),
+            length_px: curve::length(&line),
+            centerline: line,
+            ..Segmentation::failed(SegmentStatus::Ok, "")
+        }
+    }
+
+    fn run_difference(
+        &self,
+        image: ImageRef<'_>,
+        base: &BaseHint,
+        background: &Background,
+    ) -> Segmentation {
+        let s = &self.settings;
+        let (w, h) = (image.width as usize, image.height as usize);
+        let bg = background.image();
         let mut registration = if s.register_gain || s.register_max_shift_px > 0 {
             register::register(image, bg, s.register_max_shift_px)
         } else {
@@ -401,6 +643,7 @@ impl Segmenter {
             width_estimate_px: width_estimate,
             max_gap_px: s.max_gap_px,
             faint_threshold: f64::from(s.faint_threshold),
+            min_far_width_ratio: bridge::MIN_WIDTH_RATIO,
         };
         let refined = trace::trace(&diff, &points, &tracing);
         match refined {
@@ -427,35 +670,14 @@ impl Segmenter {
                 }
                 let bridged = bridge::bridged_spans(&line, &bridges, BRIDGE_TOLERANCE_PX);
                 let evidence = evidence(&diff, &line, &bridged, mean_width, f64::from(threshold));
-                let confidence = evidence.iter().sum::<f64>() / evidence.len() as f64;
-                let (status, detail) = if confidence < s.min_confidence {
-                    (
-                        SegmentStatus::LowConfidence,
-                        Some(format!(
-                            "confidence {confidence:.2} below min_confidence {}",
-                            s.min_confidence
-                        )),
-                    )
-                } else {
-                    (SegmentStatus::Ok, None)
-                };
                 Segmentation {
-                    status,
-                    detail,
-                    evidence,
-                    confidence,
-                    bridged,
-                    base: line.first().copied(),
-                    tip: line.last().copied(),
-                    centerline: line,
-                    length_px,
                     mean_width_px: Some(mean_width),
                     threshold,
                     coarse_step_px: step,
                     component_px,
                     registration,
                     base_choice,
-                    elapsed_ms: 0.0,
+                    ..self.found(line, bridged, evidence)
                 }
             }
             None => fail(
@@ -465,6 +687,14 @@ impl Segmenter {
             ),
         }
     }
+}
+
+/// The bridged spans of a segmentation as curves.
+fn contrast_bridges(seg: &Segmentation) -> Vec<Vec<Point>> {
+    seg.bridged
+        .iter()
+        .filter_map(|b| seg.centerline.get(b[0]..=b[1]).map(<[Point]>::to_vec))
+        .collect()
 }
 
 /// The evidence of each point of `line` (0 to 1): the largest difference across the tube

@@ -5,7 +5,8 @@
 //! coverage 1/2); the centre is their midpoint. Probes whose width or offset stand out from
 //! their neighbours' running median (a dark clutter line under the tube's dark edge, a JPEG
 //! block) are dropped. Also the tip: the same half-peak crossing along the curve's end
-//! tangent.
+//! tangent. The probes sample the difference from the background or, where there is none to
+//! tell the robot by, the frame's own contrast against the tube's surroundings ([`Field`]).
 
 use super::background::{CachedDifference, Difference};
 use crate::curve::Point;
@@ -33,21 +34,103 @@ pub(crate) struct Probe {
     pub flank: f64,
 }
 
-/// Samples `count` points `p + (t0 + k dt) dir`; outside the image reads 0.
+/// What the probes sample: the difference from the background, or the frame's own contrast
+/// (each profile's colour against a reference colour: the median of the profile's outer
+/// [`FLANK_PX`] on both sides, or the one the last such profile found).
+pub(crate) enum Field<'a> {
+    /// The difference image (lazily computed).
+    Difference(CachedDifference<'a>),
+    /// The frame's contrast against its surroundings.
+    Contrast(Contrast<'a>),
+}
+
+/// The frame sampled for its own contrast ([`Field::Contrast`]).
+pub(crate) struct Contrast<'a> {
+    frame: &'a [u8],
+    width: usize,
+    height: usize,
+    reference: Option<[f32; 3]>,
+    rgb: Vec<Option<[f32; 3]>>,
+}
+
+/// How far in from each end of a profile its reference colour is taken (px).
+const FLANK_PX: f64 = 2.0;
+
+impl Contrast<'_> {
+    /// Bilinear RGB at (x, y), pixel-centre convention; `None` outside the pixel centres.
+    fn rgb(&self, x: f64, y: f64) -> Option<[f32; 3]> {
+        if !(x >= 0.0 && y >= 0.0) {
+            return None;
+        }
+        let (x0, y0) = (x as usize, y as usize);
+        if x0 + 1 >= self.width || y0 + 1 >= self.height {
+            return None;
+        }
+        let (fx, fy) = ((x - x0 as f64) as f32, (y - y0 as f64) as f32);
+        let at =
+            |xx: usize, yy: usize, c: usize| f32::from(self.frame[3 * (yy * self.width + xx) + c]);
+        Some([0, 1, 2].map(|c| {
+            let top = at(x0, y0, c) + (at(x0 + 1, y0, c) - at(x0, y0, c)) * fx;
+            let bottom = at(x0, y0 + 1, c) + (at(x0 + 1, y0 + 1, c) - at(x0, y0 + 1, c)) * fx;
+            top + (bottom - top) * fy
+        }))
+    }
+}
+
+/// Samples `count` points `p + (t0 + k dt) dir`; outside the image reads 0. A contrast field
+/// takes a new reference colour from this profile's flanks if `fresh`, else the last one.
 fn profile(
-    diff: &mut CachedDifference<'_>,
+    field: &mut Field<'_>,
     p: Point,
     dir: Point,
     (t0, dt): (f64, f64),
     count: usize,
     out: &mut Vec<f64>,
+    fresh: bool,
 ) {
     out.clear();
-    out.extend((0..count).map(|k| {
+    let at = |k: usize| {
         let t = t0 + k as f64 * dt;
-        diff.sample(p[0] + t * dir[0], p[1] + t * dir[1])
-            .unwrap_or(0.0)
-    }));
+        [p[0] + t * dir[0], p[1] + t * dir[1]]
+    };
+    match field {
+        Field::Difference(diff) => out.extend((0..count).map(|k| {
+            let q = at(k);
+            diff.sample(q[0], q[1]).unwrap_or(0.0)
+        })),
+        Field::Contrast(c) => {
+            let mut rgb = std::mem::take(&mut c.rgb);
+            rgb.clear();
+            rgb.extend((0..count).map(|k| {
+                let q = at(k);
+                c.rgb(q[0], q[1])
+            }));
+            if fresh || c.reference.is_none() {
+                let flank = ((FLANK_PX / dt).round() as usize).clamp(1, count / 2);
+                let mut channels: [Vec<f32>; 3] = Default::default();
+                for v in rgb[..flank].iter().chain(&rgb[count - flank..]).flatten() {
+                    for (ch, x) in channels.iter_mut().zip(v) {
+                        ch.push(*x);
+                    }
+                }
+                if !channels[0].is_empty() {
+                    c.reference = Some(channels.map(|mut ch| {
+                        let mid = ch.len() / 2;
+                        *ch.select_nth_unstable_by(mid, f32::total_cmp).1
+                    }));
+                }
+            }
+            let reference = c.reference;
+            out.extend(rgb.iter().map(|v| match (v, reference) {
+                (Some(v), Some(r)) => {
+                    let s: f32 = v.iter().zip(&r).map(|(a, b)| (a - b).abs()).sum();
+                    f64::from(0.5 * s)
+                }
+                _ => 0.0,
+            }));
+            c.rgb = rgb;
+        }
+    }
 }
 
 /// The outward half-peak crossing from the run edge `edge` (index of the outermost sample at
@@ -116,7 +199,7 @@ fn run_around(
 
 /// Probes the difference image of one frame (and keeps the profile's scratch space).
 pub(crate) struct Prober<'a> {
-    diff: CachedDifference<'a>,
+    diff: Field<'a>,
     values: Vec<f64>,
     dt: f64,
     line_contrast: f64,
@@ -124,8 +207,23 @@ pub(crate) struct Prober<'a> {
 
 impl<'a> Prober<'a> {
     pub fn new(diff: Difference<'a>) -> Self {
+        Self::on(Field::Difference(CachedDifference::new(diff)))
+    }
+
+    /// A prober of the frame's own contrast (RGB, row-major, `width` x `height`).
+    pub fn contrast(frame: &'a [u8], width: usize, height: usize) -> Self {
+        Self::on(Field::Contrast(Contrast {
+            frame,
+            width,
+            height,
+            reference: None,
+            rgb: Vec::new(),
+        }))
+    }
+
+    fn on(field: Field<'a>) -> Self {
         Self {
-            diff: CachedDifference::new(diff),
+            diff: field,
             values: Vec::new(),
             dt: DT,
             line_contrast: 0.0,
@@ -137,6 +235,14 @@ impl<'a> Prober<'a> {
     /// background; JPEG's ringing around a dark mark is noise on both sides.
     pub fn set_line_contrast(&mut self, ratio: f64) {
         self.line_contrast = ratio.max(0.0);
+    }
+
+    /// The image's width and height (px).
+    pub fn size(&self) -> (usize, usize) {
+        match &self.diff {
+            Field::Difference(d) => (d.width(), d.height()),
+            Field::Contrast(c) => (c.width, c.height),
+        }
     }
 
     /// Sets the profile sampling step (px; default 0.5).
@@ -181,13 +287,21 @@ impl<'a> Prober<'a> {
         let (gap, peak) = (self.gap(), self.peak());
         let count = (2.0 * half_range / dt).ceil() as usize + 1;
         let t0 = -((count - 1) as f64) * dt / 2.0;
-        profile(&mut self.diff, p, n, (t0, dt), count, &mut self.values);
+        profile(
+            &mut self.diff,
+            p,
+            n,
+            (t0, dt),
+            count,
+            &mut self.values,
+            true,
+        );
         if along {
             let t = [n[1], -n[0]];
             let mut side = Vec::with_capacity(count);
             for s in [-1.0, 1.0] {
                 let q = [p[0] + s * t[0], p[1] + s * t[1]];
-                profile(&mut self.diff, q, n, (t0, dt), count, &mut side);
+                profile(&mut self.diff, q, n, (t0, dt), count, &mut side, false);
                 for (v, w) in self.values.iter_mut().zip(&side) {
                     *v += w;
                 }
@@ -331,7 +445,15 @@ impl<'a> Prober<'a> {
         let nb = (back / dt).ceil() as usize;
         let count = nb + (reach / dt).ceil() as usize + 1;
         let t0 = -(nb as f64) * dt;
-        profile(&mut self.diff, p, d, (t0, dt), count, &mut self.values);
+        profile(
+            &mut self.diff,
+            p,
+            d,
+            (t0, dt),
+            count,
+            &mut self.values,
+            false,
+        );
         let lines = (half_width - 0.5).floor().max(0.0) as usize;
         if lines > 0 {
             let n = [-d[1], d[0]];
@@ -340,7 +462,7 @@ impl<'a> Prober<'a> {
                 for s in [-1.0, 1.0] {
                     let o = s * k as f64;
                     let q = [p[0] + o * n[0], p[1] + o * n[1]];
-                    profile(&mut self.diff, q, d, (t0, dt), count, &mut side);
+                    profile(&mut self.diff, q, d, (t0, dt), count, &mut side, false);
                     for (v, w) in self.values.iter_mut().zip(&side) {
                         *v += w;
                     }

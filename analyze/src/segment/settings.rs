@@ -77,6 +77,10 @@ pub struct SegmentSettings {
     /// A centerline whose confidence (the mean evidence of its points, 0 to 1; bridged points
     /// count 0) is below this gets status `low_confidence` instead of `ok`. Default 0.6.
     pub min_confidence: f64,
+    /// The threshold on the frame's own contrast (0-255: half the sum of the absolute RGB
+    /// differences from the colour beside the tube) when the robot is traced in the frame
+    /// alone (no background, or none that differs at the base). Default 20.
+    pub contrast_threshold: u8,
 }
 
 impl Default for SegmentSettings {
@@ -98,6 +102,7 @@ impl Default for SegmentSettings {
             max_gap_px: 80.0,
             faint_threshold: 10,
             min_confidence: 0.6,
+            contrast_threshold: 20,
         }
     }
 }
@@ -160,6 +165,9 @@ impl SegmentSettings {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(bad(field, format!("must be finite and >= 0, got {v}")));
             }
+        }
+        if self.contrast_threshold == 0 {
+            return Err(bad("contrast_threshold", "must be at least 1".into()));
         }
         if !(0.0..=1.0).contains(&self.min_confidence) {
             return Err(bad(

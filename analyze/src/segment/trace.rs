@@ -43,6 +43,8 @@ pub(crate) struct Tracing {
     pub max_gap_px: f64,
     /// The threshold a faint continuation of the tube is followed at (0: not followed).
     pub faint_threshold: f64,
+    /// The narrowest far side of a gap accepted, as a share of the near side's width.
+    pub min_far_width_ratio: f64,
 }
 
 /// What [`trace`] found.
@@ -99,8 +101,27 @@ pub(crate) fn trace(diff: &Difference<'_>, skeleton: &[Point], t: &Tracing) -> O
     // at the flat end): drop the last half-width and follow the tube across.
     let line2 = curve::smooth(&curve::resample(&centres2, 1.0), 1.0, sigma);
     let line2 = cut_end(&line2, 0.5 * tip_width);
+    let (line, bridges) = follow_to_tip(&mut prober, line2, tip_width, t)?;
+    Some(Traced {
+        line,
+        mean_width_px: mean_width,
+        bridges,
+    })
+}
+
+/// From the end of `line` (the traced centres, base first, 1 px apart; tube `tip_width` wide
+/// there): the tube followed on (onto a faint continuation, across gaps), then the tip found
+/// along the end tangent. Returns the centre curve and the bridges.
+pub(crate) fn follow_to_tip(
+    prober: &mut Prober<'_>,
+    line2: Vec<Point>,
+    tip_width: f64,
+    t: &Tracing,
+) -> Option<(Vec<Point>, Vec<Vec<Point>>)> {
+    let (sigma, max_half, threshold) = (t.sigma_px, t.max_half_px, t.threshold);
+    let (width, height) = prober.size();
     let (mut end, mut dir) = end_direction(&line2, (2.0 * tip_width).max(6.0))?;
-    let max_steps = 2 * (diff.width + diff.height);
+    let max_steps = 2 * (width + height);
     let mut centres = line2;
     let mut tip_width = tip_width;
     let mut bridges: Vec<Vec<Point>> = Vec::new();
@@ -119,9 +140,10 @@ pub(crate) fn trace(diff: &Difference<'_>, skeleton: &[Point], t: &Tracing) -> O
                 max_gap_px: FAINT_SEARCH_PX.max(tip_width),
                 cut_px: 0.0,
                 line_contrast: FAINT_LINE_CONTRAST,
+                min_width_ratio: bridge::MIN_WIDTH_RATIO,
             };
             prober.set_line_contrast(FAINT_LINE_CONTRAST);
-            let found = bridge::far_side(&mut prober, &centres, &faint);
+            let found = bridge::far_side(prober, &centres, &faint);
             prober.set_line_contrast(0.0);
             if let Some(far) = found {
                 prober.set_line_contrast(FAINT_LINE_CONTRAST);
@@ -142,8 +164,9 @@ pub(crate) fn trace(diff: &Difference<'_>, skeleton: &[Point], t: &Tracing) -> O
             max_gap_px: t.max_gap_px,
             cut_px: tip_width,
             line_contrast: prober_contrast(threshold_now, threshold),
+            min_width_ratio: t.min_far_width_ratio,
         };
-        let Some(far) = bridge::far_side(&mut prober, &centres, &gap) else {
+        let Some(far) = bridge::far_side(prober, &centres, &gap) else {
             break;
         };
         centres = cut_end(&centres, far.replaces_px);
@@ -174,11 +197,7 @@ pub(crate) fn trace(diff: &Difference<'_>, skeleton: &[Point], t: &Tracing) -> O
             }
         }
     }
-    Some(Traced {
-        line,
-        mean_width_px: mean_width,
-        bridges,
-    })
+    Some((line, bridges))
 }
 
 /// The line contrast asked of a far side: that of a faint continuation once the trace has
