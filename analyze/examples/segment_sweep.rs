@@ -13,7 +13,9 @@
 //! trace is wrong, and those not segmented. With `SEGMENT_SWEEP_SAVE=DIR` in the environment
 //! the first five frames of each mode, and the first five after those not traced whole, are
 //! written there with their overlays (`<mode>-<k>.png`, `<mode>-<k>-overlay.png`); with
-//! `SEGMENT_SWEEP_VERBOSE=1`, each frame's errors and bridged spans are printed.
+//! `SEGMENT_SWEEP_VERBOSE=1`, each frame's errors and bridged spans are printed. Without
+//! `--mode`, `SEGMENT_SWEEP_SAVE=DIR` saves the configurations above 1.5 px
+//! (`bench-<k>.png`, `bench-<k>-overlay.png`).
 #![allow(clippy::unwrap_used, missing_docs)]
 
 #[path = "../tests/common/mod.rs"]
@@ -170,22 +172,33 @@ fn main() {
         .collect();
     let mut errors = Vec::with_capacity(count);
     let mut failed = 0;
-    for _ in 0..count {
+    let save = std::env::var_os("SEGMENT_SWEEP_SAVE").map(std::path::PathBuf::from);
+    for k in 0..count {
         // The ranges of the property test.
         let q = random_q(&mut uniform);
         let v = usize::from(uniform() < 0.5);
         let (cam, seg) = &cameras[v];
         let b = robot(&q);
         let t = truth(cam, &b);
-        let s = seg.segment(frame(cam, &Scene::Robot(b), 9).view(), &base_hint(cam));
+        let image = frame(cam, &Scene::Robot(b), 9);
+        let s = seg.segment(image.view(), &base_hint(cam));
+        let above = !s.is_ok() || max_distance(&s.centerline, &t) > GOAL_PX;
+        if let Some(dir) = save.as_ref().filter(|_| above) {
+            std::fs::create_dir_all(dir).unwrap();
+            let name = |what: &str| dir.join(format!("bench-{k}{what}.png"));
+            image.save_png(&name("")).unwrap();
+            overlay(image.view(), &s)
+                .save_png(&name("-overlay"))
+                .unwrap();
+        }
         if !s.is_ok() {
             failed += 1;
-            println!("{:?} {q:?}: {:?}", views[v], s.status);
+            println!("#{k} {:?} {q:?}: {:?}", views[v], s.status);
             continue;
         }
         let d = max_distance(&s.centerline, &t);
         if d > GOAL_PX {
-            println!("{:?} {q:?}: {d:.2} px", views[v]);
+            println!("#{k} {:?} {q:?}: {d:.2} px", views[v]);
         }
         errors.push(d);
     }

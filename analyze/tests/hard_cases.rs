@@ -259,6 +259,25 @@ fn a_background_that_shows_the_base_is_traced_through() {
     assert!(whole >= 7, "{whole} of 8 traced whole");
 }
 
+/// Soft dark folds of the (pink) phantom beside the tube, in the frame only: where the frame
+/// is the background's colour, only darker, it differs by a shadow and not by the robot, so
+/// the centerline stays on the tube. Of 8 random configurations (fixed seed) at least 7 are
+/// traced whole; `segment_sweep --mode shadow_folds` measures 98 to 100 of 100 (4 before the
+/// shadows were told by colour, the others pulled about 5 px towards the fold).
+#[test]
+fn shadow_folds_beside_the_tube_do_not_pull_the_centerline() {
+    let results = sweep(Hard::ShadowFolds, 8, 19);
+    let mut whole = 0;
+    for (k, (case, s)) in results.iter().enumerate() {
+        let (line, tip) = case.errors(s);
+        eprintln!("{k}: {:?}, line {line:.1} px, tip {tip:.1} px", s.status);
+        if case.traced_whole(s) {
+            whole += 1;
+        }
+    }
+    assert!(whole >= 7, "{whole} of 8 traced whole");
+}
+
 /// Without a background the robot is traced in the frame alone, from the base along its
 /// direction, and the result is `low_confidence` (a line of the scene is as much a ridge as the
 /// tube): never `ok`. Of 8 random configurations (fixed seed) at least 2 of those traces are

@@ -1,7 +1,8 @@
 //! The background model of a camera: an RGB image of the scene without the robot, either a
 //! given image or the per-pixel median of frames taken before the robot moved. Also the
 //! difference measure the segmentation thresholds: half the sum of the absolute channel
-//! differences, saturated at 255.
+//! differences, saturated at 255, scaled down where the frame is the background under other
+//! light (`shadow.rs`).
 
 use rayon::prelude::*;
 
@@ -120,12 +121,50 @@ impl Background {
 /// The difference of two RGB pixels: half the sum of the absolute channel differences,
 /// saturated at 255.
 #[inline]
-pub(crate) fn pixel_difference(a: &[u8], b: &[u8]) -> u8 {
+pub(crate) fn plain_difference(a: &[u8], b: &[u8]) -> u8 {
     let s = u16::from(a[0].abs_diff(b[0]))
         + u16::from(a[1].abs_diff(b[1]))
         + u16::from(a[2].abs_diff(b[2]));
     (s / 2).min(255) as u8
 }
+
+/// Differences below this are not looked at for shadows (noise; below any threshold).
+const SHADOW_CHECK_FROM: u8 = 8;
+
+/// The difference of frame pixel `a` from background pixel `b` as the segmentation thresholds
+/// it, given the plain difference `d` and `plain_near(n)`, whether the pixel `n` of those
+/// within [`RESCUE_PX`] along rows and columns (see [`Difference::neighbour`]) is
+/// `shadow::plainly_not_light` (`None` outside the image): `d` scaled by `shadow::kept`, and
+/// kept whole near a pixel that is plainly not light. The tube's anti-aliased edge, a blend of
+/// grey and the background's colour, looks like light by its colour alone; it borders the
+/// tube's grey core.
+#[inline]
+fn shadowed_difference(
+    a: &[u8],
+    b: &[u8],
+    d: u8,
+    plain_near: impl Fn(usize) -> Option<bool>,
+) -> u8 {
+    if d < SHADOW_CHECK_FROM {
+        return d;
+    }
+    let k = super::shadow::kept(a, b);
+    if k >= 1.0 || (0..4 * RESCUE_PX).any(|n| plain_near(n) == Some(true)) {
+        return d;
+    }
+    (f32::from(d) * k).round() as u8
+}
+
+/// The directions (dx, dy) along which `plain_near` looks, in the order it takes them.
+const NEIGHBOURS: [[i64; 2]; 4] = [[-1, 0], [1, 0], [0, -1], [0, 1]];
+
+/// How far (px, along rows and columns) from a pixel that is plainly not light a pixel is
+/// kept whole. At 1 the tube's last few px, whose colour JPEG has smeared with the
+/// background's, are taken for a shadow: on the bundled `target1.mcap` a tip then runs 4 px
+/// along the highlight past the end, and 4 of 1000 random bench configurations end more than
+/// 1.5 px off (1 at 2). At 3 the shadow folds of the hard cases closest to the tube are kept
+/// and pull the centerline (73 of 100 traced whole, against 96 to 100 at 2).
+pub(crate) const RESCUE_PX: usize = 2;
 
 /// `v` scaled by the fixed-point gain `g` (256 = 1), rounded, saturated at 255.
 #[inline]
@@ -194,15 +233,57 @@ impl<'a> Difference<'a> {
         ]
     }
 
-    /// The difference at column `x`, row `y`.
+    /// The frame's pixel at column `x`, row `y`.
+    #[inline]
+    fn image_at(&self, x: usize, y: usize) -> &'a [u8] {
+        let i = 3 * (y * self.width + x);
+        &self.image[i..i + 3]
+    }
+
+    /// The pixel `n / 4 + 1` px from (x, y) in the direction `NEIGHBOURS[n % 4]`, if it is in
+    /// the image.
+    #[inline]
+    fn neighbour(&self, x: usize, y: usize, n: usize) -> Option<(usize, usize)> {
+        let [dx, dy] = NEIGHBOURS[n % 4];
+        let r = (n / 4 + 1) as i64;
+        let (dx, dy) = (dx * r, dy * r);
+        let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+        (nx >= 0 && ny >= 0 && (nx as usize) < self.width && (ny as usize) < self.height)
+            .then_some((nx as usize, ny as usize))
+    }
+
+    /// The difference at column `x`, row `y`: the plain difference of frame and registered
+    /// background, scaled down where they differ by light alone (`shadowed_difference`).
     #[inline]
     pub fn at(&self, x: usize, y: usize) -> u8 {
-        let i = 3 * (y * self.width + x);
+        let a = self.image_at(x, y);
         if self.is_plain() {
-            pixel_difference(&self.image[i..i + 3], &self.background[i..i + 3])
+            let i = 3 * (y * self.width + x);
+            let b = &self.background[i..i + 3];
+            self.plain_at(x, y, a, b, plain_difference(a, b))
         } else {
-            pixel_difference(&self.image[i..i + 3], &self.background_at(x, y))
+            let b = self.background_at(x, y);
+            shadowed_difference(a, &b, plain_difference(a, &b), |n| {
+                self.neighbour(x, y, n).map(|(nx, ny)| {
+                    super::shadow::plainly_not_light(
+                        self.image_at(nx, ny),
+                        &self.background_at(nx, ny),
+                    )
+                })
+            })
         }
+    }
+
+    /// [`Difference::at`] on the fast path (the background as it is), given the frame's pixel
+    /// `a`, the background's `b` and their plain difference `d`.
+    #[inline]
+    fn plain_at(&self, x: usize, y: usize, a: &[u8], b: &[u8], d: u8) -> u8 {
+        shadowed_difference(a, b, d, |n| {
+            self.neighbour(x, y, n).map(|(nx, ny)| {
+                let j = 3 * (ny * self.width + nx);
+                super::shadow::plainly_not_light(&self.image[j..j + 3], &self.background[j..j + 3])
+            })
+        })
     }
 
     /// Bilinear interpolation at (x, y) in the pixel-centre convention; `None` outside the
@@ -286,12 +367,17 @@ impl<'a> CachedDifference<'a> {
             let img = &d.image[(row + x0) * 3..(row + x1) * 3];
             let bg = &d.background[(row + x0) * 3..(row + x1) * 3];
             let out = &mut self.values[row + x0..row + x1];
-            for ((o, a), b) in out
-                .iter_mut()
-                .zip(img.chunks_exact(3))
-                .zip(bg.chunks_exact(3))
-            {
-                *o = pixel_difference(a, b);
+            for (x, ((o, a), b)) in (x0..).zip(
+                out.iter_mut()
+                    .zip(img.chunks_exact(3))
+                    .zip(bg.chunks_exact(3)),
+            ) {
+                let plain = plain_difference(a, b);
+                *o = if plain < SHADOW_CHECK_FROM {
+                    plain
+                } else {
+                    d.plain_at(x, y, a, b, plain)
+                };
             }
         }
     }
@@ -390,12 +476,50 @@ mod tests {
             bg[j + 1],
             ((u32::from(bg[j + 2]) * 200 + 128) >> 8) as u8,
         ];
-        assert_eq!(moved.at(5, 5), pixel_difference(&img[i..i + 3], &scaled));
+        let plain = plain_difference(&img[i..i + 3], &scaled);
+        let k = super::super::shadow::kept(&img[i..i + 3], &scaled);
+        assert!(moved.at(5, 5) >= (f32::from(plain) * k).round() as u8);
+        assert!(moved.at(5, 5) <= plain);
     }
 
     #[test]
     fn difference_is_half_the_channel_sum() {
-        assert_eq!(pixel_difference(&[0, 0, 0], &[10, 20, 30]), 30);
-        assert_eq!(pixel_difference(&[255, 255, 255], &[0, 0, 0]), 255);
+        let one = |a: [u8; 3], b: [u8; 3]| Difference::plain(&a, &b, 1, 1).at(0, 0);
+        assert_eq!(one([0, 0, 0], [10, 20, 30]), 30);
+        assert_eq!(one([255, 255, 255], [0, 0, 0]), 255);
+        // A shadow on a coloured background is not a difference; a grey tube on it is.
+        assert_eq!(plain_difference(&[100, 75, 70], &[200, 150, 140]), 122);
+        assert_eq!(one([100, 75, 70], [200, 150, 140]), 0);
+        assert_eq!(one([100, 100, 100], [200, 150, 140]), 95);
+    }
+
+    #[test]
+    fn a_shadow_pixel_near_a_grey_one_is_kept_and_a_shadow_region_is_not() {
+        // A row of pink: a shadow 9 px wide, and a grey pixel at its right end.
+        let pink = [200u8, 150, 140];
+        let shade = [110u8, 82, 77];
+        let mut frame: Vec<u8> = (0..12).flat_map(|_| pink).collect();
+        for x in 1..10 {
+            frame[3 * x..3 * x + 3].copy_from_slice(&shade);
+        }
+        frame[30..33].copy_from_slice(&[120, 120, 120]);
+        let background: Vec<u8> = (0..12).flat_map(|_| pink).collect();
+        let d = Difference::plain(&frame, &background, 12, 1);
+        for x in 1..10 - RESCUE_PX {
+            assert_eq!(d.at(x, 0), 0, "{x}");
+        }
+        // Within RESCUE_PX of the grey pixel: kept whole.
+        for x in 10 - RESCUE_PX..10 {
+            assert_eq!(d.at(x, 0), plain_difference(&shade, &pink), "{x}");
+        }
+        assert_eq!(d.at(10, 0), plain_difference(&[120, 120, 120], &pink));
+        // The cached sampler agrees.
+        let mut cache = CachedDifference::new(d);
+        assert_eq!(cache.sample(3.0, 0.0), None);
+        let moved = Difference {
+            gain: [257, 256, 256],
+            ..d
+        };
+        assert_eq!(moved.at(4, 0), 0);
     }
 }

@@ -34,25 +34,10 @@ pub(crate) fn coarse_difference(diff: &Difference<'_>, step: usize) -> (Grid, [u
     let mut grid = Grid::new(w, h);
     let mut hist = [0u32; 256];
     let half = step / 2;
-    if !diff.is_plain() {
-        for cy in 0..h {
-            for cx in 0..w {
-                let d = diff.at(cx * step + half, cy * step + half);
-                grid.data[cy * w + cx] = d;
-                hist[d as usize] += 1;
-            }
-        }
-        return (grid, hist);
-    }
     for cy in 0..h {
-        let y = cy * step + half;
-        let row_img = &diff.image[y * diff.width * 3..(y + 1) * diff.width * 3];
-        let row_bg = &diff.background[y * diff.width * 3..(y + 1) * diff.width * 3];
-        let out = &mut grid.data[cy * w..(cy + 1) * w];
-        for (cx, o) in out.iter_mut().enumerate() {
-            let i = (cx * step + half) * 3;
-            let d = super::background::pixel_difference(&row_img[i..i + 3], &row_bg[i..i + 3]);
-            *o = d;
+        for cx in 0..w {
+            let d = diff.at(cx * step + half, cy * step + half);
+            grid.data[cy * w + cx] = d;
             hist[d as usize] += 1;
         }
     }

@@ -29,6 +29,7 @@ mod path;
 mod refine;
 mod register;
 mod settings;
+mod shadow;
 mod thin;
 mod trace;
 
