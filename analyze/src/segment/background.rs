@@ -256,9 +256,9 @@ impl<'a> Difference<'a> {
     /// background, scaled down where they differ by light alone (`shadowed_difference`).
     #[inline]
     pub fn at(&self, x: usize, y: usize) -> u8 {
-        let a = self.image_at(x, y);
+        let i = 3 * (y * self.width + x);
+        let a = &self.image[i..i + 3];
         if self.is_plain() {
-            let i = 3 * (y * self.width + x);
             let b = &self.background[i..i + 3];
             self.plain_at(x, y, a, b, plain_difference(a, b))
         } else {
@@ -372,12 +372,7 @@ impl<'a> CachedDifference<'a> {
                     .zip(img.chunks_exact(3))
                     .zip(bg.chunks_exact(3)),
             ) {
-                let plain = plain_difference(a, b);
-                *o = if plain < SHADOW_CHECK_FROM {
-                    plain
-                } else {
-                    d.plain_at(x, y, a, b, plain)
-                };
+                *o = d.plain_at(x, y, a, b, plain_difference(a, b));
             }
         }
     }

@@ -1,9 +1,8 @@
 //! Telling a shadow from the robot by colour. A shadow on the scene, a fold of cloth that
 //! darkens it, a region darker than when the background was taken: each scales the
 //! background's colour, so the frame's colour there points the same way as the background's,
-//! only shorter. The robot's tubes are metal, grey: their
-//! colour points along the grey axis, away from a coloured background's by the angle between
-//! that colour and grey.
+//! only shorter. The robot's tubes are metal, grey: their colour points along the grey axis,
+//! away from a coloured background's by the angle between that colour and grey.
 //!
 //! So where the background has colour (at least [`MIN_BACKGROUND_CHROMA_RAD`] from grey), a
 //! pixel whose colour lies within half that angle (at most [`MAX_SHADOW_RAD`]) of the
@@ -38,8 +37,8 @@ const COS_HALF_MAX_SHADOW: f32 = 0.998_200_5;
 
 /// A frame pixel that may be the background under other light: the cosine of the angle
 /// between their colours, and that of half the largest angle taken for a change of light
-/// there (the limit `L`). Cosines, not angles, so that the tests need no `acos` (the limit's
-/// multiples by half-angle and triple-angle formulas).
+/// there (the limit `L`). Cosines, not angles, so that the comparisons need no `acos` (the
+/// limit's multiples by half-angle and triple-angle formulas).
 struct Light {
     cos_angle: f32,
     cos_half_limit: f32,
@@ -107,8 +106,8 @@ pub(crate) fn kept(frame: &[u8], background: &[u8]) -> f32 {
 /// How far beyond the limit a pixel's colour must lie for it to be plainly not light: 3/2
 /// (its cosine follows from the half limit's by the triple-angle formula). (On the hard cases
 /// of `tests/common/hard.rs`, with `background::RESCUE_PX` 2, 1.35 to 1.8 do equally well on
-/// shadow folds (96 to 100 of 100) and leave the bench's frames as they were; at 1.1 to 1.2,
-/// 95 to 99 of 100.)
+/// shadow folds (98 to 100 of 100, `segment_sweep --mode shadow_folds 100 1` and `2`) and
+/// leave the bench's frames as they were; at 1.1 to 1.2, 95 to 99 of 100.)
 #[cfg_attr(not(test), allow(dead_code))]
 pub(crate) const PLAIN_RATIO: f32 = 1.5;
 
