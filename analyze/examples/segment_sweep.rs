@@ -65,10 +65,10 @@ fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut()
                     .save_png(&name("-overlay"))
                     .unwrap();
             }
+            let (line, tip) = case.errors(&s);
             if s.status == SegmentStatus::LowConfidence {
                 low += 1;
                 // Whether the trace would have been right.
-                let (line, tip) = case.errors(&s);
                 if line <= hard::TRACED_LINE_PX
                     && tip <= hard::TRACED_TIP_PX
                     && case.misbridged(&s) == 0
@@ -76,11 +76,6 @@ fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut()
                     low_right += 1;
                 }
             }
-            if !s.is_ok() {
-                failed += 1;
-                continue;
-            }
-            let (line, tip) = case.errors(&s);
             if verbose {
                 // The tip's offset along the true end tangent (+: past the end).
                 let n = case.truth.len();
@@ -90,15 +85,23 @@ fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut()
                     ((t[0] - e[0]) * (e[0] - b[0]) + (t[1] - e[1]) * (e[1] - b[1])) / l
                 });
                 println!(
-                    "  {} #{k} ({:?}): line {line:.1} px, tip {tip:.1} px ({along:+.1} along), {} points, confidence {:.2}, bridged {:?} \
-                     ({} misbridged)",
+                    "  {} #{k} ({:?}) {} {:?}: line {line:.1} px, tip {tip:.1} px ({along:+.1} along), {} points, confidence {:.2}, bridged {:?} \
+                     ({} misbridged), base {:?} at {:?}",
                     mode.name(),
                     views[v],
+                    s.status.key(),
+                    case.hint,
                     s.centerline.len(),
                     s.confidence,
                     s.bridged,
-                    case.misbridged(&s)
+                    case.misbridged(&s),
+                    s.base_choice,
+                    s.base_border
                 );
+            }
+            if !s.is_ok() {
+                failed += 1;
+                continue;
             }
             line_errors.push(line);
             tip_errors.push(tip);

@@ -70,7 +70,7 @@ pub use calibrate::{
 pub use error::{AnalyzeError, Result};
 pub use image_io::{ImageRef, RgbImage};
 pub use segment::{
-    Background, BaseChoice, BaseHint, SegmentSettings, SegmentStatus, Segmentation, Segmenter,
-    Threshold, TracedBy,
+    Background, BaseChoice, BaseHint, ImageBorder, SegmentSettings, SegmentStatus, Segmentation,
+    Segmenter, Threshold, TracedBy,
 };
 pub use session::{BaseSource, CameraSegmentation, FrameSegmentation, Session};

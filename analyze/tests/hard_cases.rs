@@ -25,15 +25,17 @@ fn every_hard_mode_renders_with_its_feature() {
     for mode in Hard::ALL {
         assert_eq!(Hard::from_name(mode.name()), Some(mode));
         let case = hard_case(mode, &cam, &Q, 5);
-        assert_eq!(
-            (case.frame.width, case.frame.height),
-            (640, 360),
-            "{mode:?}"
+        let size = (case.frame.width, case.frame.height);
+        // Only the dark border object's frames are turned (portrait when a quarter turn).
+        assert!(
+            size == (640, 360) || (mode == Hard::DarkBorderObject && size == (360, 640)),
+            "{mode:?}: {size:?}"
         );
         assert!(case.truth.len() > 10, "{mode:?}");
+        let (w, h) = (f64::from(size.0), f64::from(size.1));
         for p in &case.truth {
             assert!(
-                p[0] >= 0.0 && p[1] >= 0.0 && p[0] < 640.0 && p[1] < 360.0,
+                p[0] >= 0.0 && p[1] >= 0.0 && p[0] < w && p[1] < h,
                 "{mode:?}: {p:?}"
             );
         }
@@ -43,7 +45,7 @@ fn every_hard_mode_renders_with_its_feature() {
             "{mode:?}"
         );
         assert_eq!(
-            matches!(case.hint, BaseHint::LeftEdge),
+            matches!(case.hint, BaseHint::Border),
             mode == Hard::DarkBorderObject,
             "{mode:?}"
         );
@@ -103,9 +105,11 @@ fn a_moved_and_brightened_camera_is_registered() {
     }
 }
 
-/// No base given and a dark object at the left border: the thinnest of the largest components
-/// is taken for the robot (a blob larger than the robot used to be, on 8 of 100 sweep cases),
-/// and the whole robot traced on every one of 6 random configurations (fixed seed).
+/// No base given and a dark object at the border the robot enters from: the thinnest of the
+/// largest components is taken for the robot (a blob larger than the robot used to be, on 8
+/// of 100 sweep cases), its base found at the border it enters from (each of the four on
+/// these draws), and the whole robot traced on every one of 10 random configurations (fixed
+/// seed).
 #[test]
 fn without_a_base_a_dark_blob_at_the_border_is_not_the_robot() {
     use ctr_analyze::BaseChoice;
@@ -114,17 +118,30 @@ fn without_a_base_a_dark_blob_at_the_border_is_not_the_robot() {
         camera(CameraView::Xz, 640, 360, 80, 21),
     ];
     let mut rng = ctr_rng::Rng::new(14, 0);
-    for k in 0..6 {
+    let mut entries = Vec::new();
+    for k in 0..10 {
         let q = random_q(|| rng.uniform());
         let mut case = hard_case(Hard::DarkBorderObject, &cams[k % 2], &q, 200 + k as u64);
         let seg =
             Segmenter::new(case.background.take().unwrap(), SegmentSettings::default()).unwrap();
         let s = seg.segment(case.frame.view(), &case.hint);
         assert!(s.is_ok(), "{k} {q:?}: {:?}", s.status);
-        assert_eq!(s.base_choice, BaseChoice::LeftEdgeThinnest);
+        assert!(
+            matches!(
+                s.base_choice,
+                BaseChoice::ThickerEnd | BaseChoice::NearerBorder
+            ),
+            "{k}: {:?}",
+            s.base_choice
+        );
+        assert_eq!(s.base_border, Some(case.entry), "{k} {q:?}");
         let (line, tip) = case.errors(&s);
         assert!(case.traced_whole(&s), "{k} {q:?}: {line} px, tip {tip} px");
+        if !entries.contains(&case.entry) {
+            entries.push(case.entry);
+        }
     }
+    assert_eq!(entries.len(), 4, "{entries:?}");
 }
 
 /// The traced-whole count of `mode` over `count` random configurations (fixed seed), the

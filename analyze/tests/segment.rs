@@ -78,7 +78,7 @@ fn without_a_base_the_robot_enters_from_the_left_edge() {
     let seg = Segmenter::new(background(&cam, 5), SegmentSettings::default()).unwrap();
     let b = robot(&CONFIGS[1]);
     let t = truth(&cam, &b);
-    let s = seg.segment(frame(&cam, &Scene::Robot(b), 2).view(), &BaseHint::LeftEdge);
+    let s = seg.segment(frame(&cam, &Scene::Robot(b), 2).view(), &BaseHint::Border);
     assert!(s.is_ok());
     // Not cut at the base: it starts where the tube leaves the guide block, left of the base.
     assert!(
@@ -122,7 +122,7 @@ fn a_frame_without_the_robot_is_no_robot() {
     let cam = camera(CameraView::Yz, 640, 360, 80, 5);
     let seg = Segmenter::new(background(&cam, 5), SegmentSettings::default()).unwrap();
     let empty = frame(&cam, &Scene::NotInserted, 77);
-    for hint in [base_hint(&cam), BaseHint::LeftEdge] {
+    for hint in [base_hint(&cam), BaseHint::Border] {
         let s = seg.segment(empty.view(), &hint);
         assert_eq!(s.status, SegmentStatus::NoRobot, "{s:?}");
         assert!(s.centerline.is_empty() && s.tip.is_none());
@@ -149,7 +149,7 @@ fn odd_inputs_get_a_status_not_a_panic() {
         height: 180,
         data: vec![0; 320 * 180 * 3],
     };
-    let s = seg.segment(small.view(), &BaseHint::LeftEdge);
+    let s = seg.segment(small.view(), &BaseHint::Border);
     assert_eq!(s.status, SegmentStatus::SizeMismatch);
     assert!(s.detail.unwrap().contains("320x180"));
     // Everything different from the background (a black frame), a white frame, noise.
@@ -165,7 +165,7 @@ fn odd_inputs_get_a_status_not_a_panic() {
             height: 360,
             data,
         };
-        for hint in [base_hint(&cam), BaseHint::LeftEdge] {
+        for hint in [base_hint(&cam), BaseHint::Border] {
             let _ = seg.segment(img.view(), &hint);
         }
     }
@@ -183,7 +183,7 @@ fn odd_inputs_get_a_status_not_a_panic() {
             data: vec![20; (w * h * 3) as usize],
         };
         for hint in [
-            BaseHint::LeftEdge,
+            BaseHint::Border,
             BaseHint::Pixel {
                 x: 0.0,
                 y: 0.0,

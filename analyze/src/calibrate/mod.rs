@@ -79,7 +79,7 @@ impl Projection {
                 y: b[1],
                 direction: None,
             },
-            _ => BaseHint::LeftEdge,
+            _ => BaseHint::Border,
         }
     }
 }

@@ -166,7 +166,7 @@ pub fn workspace_grid(points_m: &[[f64; 3]], per_axis: usize) -> Vec<[f64; 3]> {
 }
 
 /// Calibrates `camera` from the session's calibration dwells: EM means and tip pixels (tips
-/// segmented against the pre-insertion background, the robot entering from the left edge, so
+/// segmented against the pre-insertion background, the robot entering from an image border, so
 /// that the estimate does not lean on the recorded calibration).
 ///
 /// # Errors
@@ -198,7 +198,7 @@ pub fn calibrate_camera(
             .filter(|f| inside(f.log_time_nanos))
             .cloned()
             .collect();
-        let tips: Vec<[f64; 2]> = segment_frames(&segmenter, &window, &BaseHint::LeftEdge)
+        let tips: Vec<[f64; 2]> = segment_frames(&segmenter, &window, &BaseHint::Border)
             .into_iter()
             .filter_map(|f| f.segmentation.tip)
             .collect();

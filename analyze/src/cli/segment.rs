@@ -22,7 +22,9 @@ pub struct SegmentArgs {
     #[arg(long, value_name = "IMAGE")]
     pub(super) background: Option<PathBuf>,
     /// The base (insertion point) pixel, `X,Y`. Without it the robot is taken to enter from
-    /// the image's left edge (for a session frame: the recorded calibration gives it).
+    /// an image border: the thinnest large foreground shape, based at its wider end (or the
+    /// end nearer a border); the JSON's base_choice and base_border say which. For a session
+    /// frame the recorded calibration gives the base.
     #[arg(long, value_name = "X,Y", value_parser = parse_point)]
     pub(super) base: Option<[f64; 2]>,
     /// The image direction the robot leaves the base in, `DX,DY` (need not be unit; e.g.
@@ -145,7 +147,7 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
         (
             image,
             background,
-            base_arg.unwrap_or(BaseHint::LeftEdge),
+            base_arg.unwrap_or(BaseHint::Border),
             path.display().to_string(),
         )
     };

@@ -25,6 +25,9 @@ pub(crate) const CONTRAST_WEIGHT: f64 = 0.5;
 pub(crate) const MIN_FAR_WIDTH_RATIO: f64 = 0.6;
 /// Distances from the base (px) at which the tube is looked for across the base direction.
 const START_PX: [f64; 6] = [3.0, 5.0, 8.0, 12.0, 16.0, 24.0];
+/// The widest probe followed, as a share of the tube's width at the base (plus 1 px): a CTR
+/// is nowhere wider than there, and a scene line running beside the tube widens its profile.
+const MAX_WIDTH_RATIO: f64 = 1.2;
 /// Narrowest tube accepted at the base (px).
 const MIN_BASE_WIDTH_PX: f64 = 2.0;
 
@@ -51,6 +54,7 @@ pub(crate) fn trace_from_base(
             .across_smoothed(q, normal, t.max_half_px, 4.0, t.threshold, true)
             .filter(|p| p.width >= MIN_BASE_WIDTH_PX && p.width < 1.5 * t.max_half_px)
     })?;
+    prober.set_max_width(MAX_WIDTH_RATIO * start.width + 1.0);
     let line = curve::resample(&[base, start.centre], 1.0);
     let (line, bridges) = trace::follow_to_tip(&mut prober, line, start.width, t)?;
     Some((line, bridges, start.width))

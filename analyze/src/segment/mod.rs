@@ -51,8 +51,13 @@ use background::Difference;
 type Skeleton = ([usize; 2], Vec<(usize, usize)>);
 
 /// Components whose skeletons are compared when the base is not given
-/// ([`BaseHint::LeftEdge`]).
-const LEFT_EDGE_CANDIDATES: usize = 4;
+/// ([`BaseHint::Border`]).
+const BORDER_CANDIDATES: usize = 4;
+
+/// Without a base, the end of the robot's skeleton at least this many times as wide as the
+/// other is its base (a CTR's outer tube is at its base); ends nearer in width are told apart
+/// by which is nearer an image border.
+const BASE_WIDTH_RATIO: f64 = 1.2;
 
 /// How near (px) a centerline point must lie to a bridge, and how far from its measured ends,
 /// to count as bridged.
@@ -61,11 +66,13 @@ const BRIDGE_TOLERANCE_PX: f64 = 2.0;
 /// Where the robot's base is in the image.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum BaseHint {
-    /// Not known: the robot enters from the image's left edge, as on the bench. Of the four
-    /// largest foreground components, the thinnest (least area per length of skeleton) is
-    /// the robot, and its end nearer the left edge comes first; the centerline is not cut (it
-    /// starts where the tube leaves the insertion guide).
-    LeftEdge,
+    /// Not known: the robot enters from an image border (on the bench, the left one). Of the
+    /// four largest foreground components, the thinnest (least area per length of skeleton)
+    /// is the robot. Its base is the end at least [`BASE_WIDTH_RATIO`] times as wide as the
+    /// other (a CTR's outer tube is at its base), or, with ends about as wide, the end nearer
+    /// an image border ([`BaseChoice`]). The centerline is not cut (it starts where the tube
+    /// leaves the insertion guide, or the image).
+    Border,
     /// The base (the insertion point, `s = 0`) at pixel `(x, y)`, and the image direction the
     /// robot leaves it in, if known. The robot is the component nearest the base (within
     /// [`SegmentSettings::base_tolerance_px`]); the centerline starts at the point of the
@@ -88,9 +95,43 @@ pub enum BaseChoice {
     /// the robot is the component nearest it.
     #[default]
     Given,
-    /// Not given ([`BaseHint::LeftEdge`]): the thinnest of the largest components, base at its
-    /// end nearer the left edge.
-    LeftEdgeThinnest,
+    /// Not given ([`BaseHint::Border`]): the thinnest of the largest components, base at its
+    /// clearly wider end.
+    ThickerEnd,
+    /// Not given ([`BaseHint::Border`]): the thinnest of the largest components, whose ends
+    /// are about as wide; base at the end nearer an image border.
+    #[serde(alias = "left_edge_thinnest")]
+    NearerBorder,
+}
+
+/// An image border.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ImageBorder {
+    /// x = 0.
+    Left,
+    /// x = width - 1.
+    Right,
+    /// y = 0.
+    Top,
+    /// y = height - 1.
+    Bottom,
+}
+
+impl ImageBorder {
+    /// The border nearest `p` in a `width` x `height` image, and the distance to it (px).
+    pub fn nearest(p: [f64; 2], width: usize, height: usize) -> (Self, f64) {
+        let (w, h) = ((width.max(1) - 1) as f64, (height.max(1) - 1) as f64);
+        [
+            (Self::Left, p[0]),
+            (Self::Right, w - p[0]),
+            (Self::Top, p[1]),
+            (Self::Bottom, h - p[1]),
+        ]
+        .into_iter()
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((Self::Left, p[0]))
+    }
 }
 
 /// What a centerline was traced by.
@@ -184,6 +225,9 @@ pub struct Segmentation {
     /// How the base was found.
     #[serde(default)]
     pub base_choice: BaseChoice,
+    /// The image border nearest the base, where it was found without a hint.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_border: Option<ImageBorder>,
     /// What the centerline was traced by.
     #[serde(default)]
     pub traced_by: TracedBy,
@@ -214,6 +258,7 @@ impl Segmentation {
             component_px: 0,
             registration: Registration::IDENTITY,
             base_choice: BaseChoice::Given,
+            base_border: None,
             traced_by: TracedBy::Difference,
             bridged: Vec::new(),
             elapsed_ms: 0.0,
@@ -356,7 +401,7 @@ impl Segmenter {
         let (k, width_d) = contrast::switch_point(&mut prober, &line_c, width, threshold)?;
         let tracing = trace::Tracing {
             sigma_px: s.smoothing_px,
-            max_half_px: s.max_half_width_for(image.width),
+            max_half_px: s.max_half_width_for(image.width.max(image.height)),
             threshold,
             step_px: 1.0,
             width_estimate_px: width_d,
@@ -420,7 +465,7 @@ impl Segmenter {
         let threshold = f64::from(s.contrast_threshold);
         let tracing = trace::Tracing {
             sigma_px: s.smoothing_px,
-            max_half_px: s.max_half_width_for(image.width),
+            max_half_px: s.max_half_width_for(image.width.max(image.height)),
             threshold,
             step_px: 1.0,
             width_estimate_px: 0.0,
@@ -517,7 +562,7 @@ impl Segmenter {
             registration.gain = [1.0; 3];
         }
         let diff = Difference::registered(image.data, &bg.data, w, h, &registration);
-        let step = s.coarse_step_for(image.width);
+        let step = s.coarse_step_for(image.width.max(image.height));
         let (coarse, hist) = mask::coarse_difference(&diff, step);
         let threshold = match s.threshold {
             Threshold::Otsu => (f64::from(mask::otsu(&hist)) * s.otsu_scale)
@@ -526,16 +571,16 @@ impl Segmenter {
                 as u8,
             Threshold::Fixed(t) => t,
         };
-        let base_choice = match base {
-            BaseHint::LeftEdge => BaseChoice::LeftEdgeThinnest,
+        let mut base_choice = match base {
+            BaseHint::Border => BaseChoice::NearerBorder,
             BaseHint::Pixel { .. } => BaseChoice::Given,
         };
+        let mut base_border = None;
         let fail = |status, detail: &str, component_px| Segmentation {
             threshold,
             coarse_step_px: step,
             component_px,
             registration,
-            base_choice,
             ..Segmentation::failed(status, detail)
         };
         let mut bin = mask::binarize(&coarse, threshold);
@@ -550,7 +595,7 @@ impl Segmenter {
             let (mut grid, origin) = mask::extract(&labels, bin.w, comp);
             thin::thin(&mut grid);
             let hint = match base {
-                BaseHint::LeftEdge => [-1e9, grid.h as f64 / 2.0],
+                BaseHint::Border => [-1e9, grid.h as f64 / 2.0],
                 BaseHint::Pixel { x, y, .. } => [
                     (x - half) / stepf - origin[0] as f64 + 1.0,
                     (y - half) / stepf - origin[1] as f64 + 1.0,
@@ -561,13 +606,13 @@ impl Segmenter {
         };
         let mut skeletons: Vec<(mask::Component, Skeleton)> = Vec::new();
         let chosen = match base {
-            BaseHint::LeftEdge => {
+            BaseHint::Border => {
                 // The robot is thin: of the largest few components, the one whose area per
                 // length of skeleton (its mean width) is least, so that a dark blob (a shadow
                 // at the image border) does not pass for it.
                 let mut candidates: Vec<mask::Component> = large.copied().collect();
                 candidates.sort_by_key(|c| std::cmp::Reverse(c.area));
-                candidates.truncate(LEFT_EDGE_CANDIDATES);
+                candidates.truncate(BORDER_CANDIDATES);
                 let mut best: Option<(f64, usize)> = None;
                 for (k, comp) in candidates.iter().enumerate() {
                     let sk = skeleton(comp);
@@ -599,7 +644,7 @@ impl Segmenter {
                         *n = n.min(d);
                     }
                 }
-                let tol = s.base_tolerance_for(image.width) / stepf;
+                let tol = s.base_tolerance_for(image.width.max(image.height)) / stepf;
                 large
                     .filter(|c| nearest[c.label as usize] <= tol)
                     .min_by(|a, b| nearest[a.label as usize].total_cmp(&nearest[b.label as usize]))
@@ -627,18 +672,39 @@ impl Segmenter {
                 ]
             })
             .collect();
-        orient(&mut points, base, stepf);
         if points.len() < 2 || curve::length(&points) < s.min_length_px {
-            return fail(
-                SegmentStatus::TooShort,
-                "the skeleton is too short",
-                component_px,
-            );
+            return Segmentation {
+                base_choice,
+                ..fail(
+                    SegmentStatus::TooShort,
+                    "the skeleton is too short",
+                    component_px,
+                )
+            };
         }
+        match base {
+            BaseHint::Border => {
+                let (choice, border) = orient_from_border(
+                    &mut points,
+                    diff,
+                    f64::from(threshold),
+                    s.max_half_width_for(image.width.max(image.height)),
+                    (w, h),
+                );
+                base_choice = choice;
+                base_border = Some(border);
+            }
+            BaseHint::Pixel { .. } => orient(&mut points, base, stepf),
+        }
+        let fail = |status, detail: &str, component_px| Segmentation {
+            base_choice,
+            base_border,
+            ..fail(status, detail, component_px)
+        };
         let width_estimate = component_px as f64 / curve::length(&points);
         let tracing = trace::Tracing {
             sigma_px: s.smoothing_px,
-            max_half_px: s.max_half_width_for(image.width),
+            max_half_px: s.max_half_width_for(image.width.max(image.height)),
             threshold: f64::from(threshold),
             step_px: stepf,
             width_estimate_px: width_estimate,
@@ -678,6 +744,7 @@ impl Segmenter {
                     component_px,
                     registration,
                     base_choice,
+                    base_border,
                     ..self.found(line, bridged, evidence)
                 }
             }
@@ -730,35 +797,84 @@ fn evidence(
         .collect()
 }
 
-/// Base first: by the base's direction, or the tip being the end farther from the base, or
-/// the end nearer the left edge.
+/// Base first: by the base's direction, or the tip being the end farther from the base.
 fn orient(points: &mut [Point], base: &BaseHint, step: f64) {
     let n = points.len();
+    let BaseHint::Pixel { x, y, direction } = base else {
+        return;
+    };
     if n < 2 {
         return;
     }
-    let reverse = match base {
-        BaseHint::LeftEdge => points[0][0] > points[n - 1][0],
-        BaseHint::Pixel { x, y, direction } => {
-            let Some(c) = curve::closest_point(points, [*x, *y]) else {
-                return;
-            };
-            match direction {
-                Some(d) => {
-                    let m = ((10.0 / step).ceil() as usize).max(2);
-                    let a = points[c.segment.saturating_sub(m)];
-                    let b = points[(c.segment + 1 + m).min(n - 1)];
-                    (b[0] - a[0]) * d[0] + (b[1] - a[1]) * d[1] < 0.0
-                }
-                None => {
-                    let cum = curve::cumulative_length(points);
-                    let at = cum[c.segment];
-                    at > cum[n - 1] - at
-                }
-            }
+    let Some(c) = curve::closest_point(points, [*x, *y]) else {
+        return;
+    };
+    let reverse = match direction {
+        Some(d) => {
+            let m = ((10.0 / step).ceil() as usize).max(2);
+            let a = points[c.segment.saturating_sub(m)];
+            let b = points[(c.segment + 1 + m).min(n - 1)];
+            (b[0] - a[0]) * d[0] + (b[1] - a[1]) * d[1] < 0.0
+        }
+        None => {
+            let cum = curve::cumulative_length(points);
+            let at = cum[c.segment];
+            at > cum[n - 1] - at
         }
     };
     if reverse {
         points.reverse();
+    }
+}
+
+/// Distances from an end of the skeleton (px) at which the tube's width is probed to tell
+/// the base from the tip, at most a third of the skeleton's length.
+const END_WIDTH_AT_PX: [f64; 3] = [6.0, 10.0, 14.0];
+
+/// Base first, for a robot entering from an image border ([`BaseHint::Border`]): the end at
+/// least [`BASE_WIDTH_RATIO`] times as wide as the other (widths probed across the skeleton
+/// near each end in the difference), else the end nearer an image border. Returns how the
+/// base was chosen and the border nearest it.
+fn orient_from_border(
+    points: &mut [Point],
+    diff: Difference<'_>,
+    threshold: f64,
+    max_half_px: f64,
+    (w, h): (usize, usize),
+) -> (BaseChoice, ImageBorder) {
+    let line = curve::resample(points, 1.0);
+    let tangents = curve::tangents(&line, 3);
+    let mut prober = refine::Prober::new(diff);
+    let limit = curve::length(&line) / 3.0;
+    let mut width_at = |from_start: bool| {
+        let mut widths: Vec<f64> = END_WIDTH_AT_PX
+            .iter()
+            .filter(|&&d| d <= limit)
+            .filter_map(|&d| {
+                let k = (d.round() as usize).min(line.len() - 1);
+                let i = if from_start { k } else { line.len() - 1 - k };
+                let t = tangents[i];
+                prober
+                    .across_smoothed(line[i], [-t[1], t[0]], max_half_px, 3.0, threshold, true)
+                    .map(|p| p.width)
+            })
+            .collect();
+        widths.sort_by(f64::total_cmp);
+        widths.get(widths.len() / 2).copied()
+    };
+    let (first, last) = (width_at(true), width_at(false));
+    let n = points.len();
+    let (b0, d0) = ImageBorder::nearest(points[0], w, h);
+    let (b1, d1) = ImageBorder::nearest(points[n - 1], w, h);
+    let (choice, reverse) = match (first, last) {
+        (Some(a), Some(b)) if a >= BASE_WIDTH_RATIO * b => (BaseChoice::ThickerEnd, false),
+        (Some(a), Some(b)) if b >= BASE_WIDTH_RATIO * a => (BaseChoice::ThickerEnd, true),
+        _ => (BaseChoice::NearerBorder, d1 < d0),
+    };
+    if reverse {
+        points.reverse();
+        (choice, b1)
+    } else {
+        (choice, b0)
     }
 }

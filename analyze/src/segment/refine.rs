@@ -203,6 +203,7 @@ pub(crate) struct Prober<'a> {
     values: Vec<f64>,
     dt: f64,
     line_contrast: f64,
+    max_width: f64,
 }
 
 impl<'a> Prober<'a> {
@@ -227,6 +228,7 @@ impl<'a> Prober<'a> {
             values: Vec::new(),
             dt: DT,
             line_contrast: 0.0,
+            max_width: f64::INFINITY,
         }
     }
 
@@ -235,6 +237,17 @@ impl<'a> Prober<'a> {
     /// background; JPEG's ringing around a dark mark is noise on both sides.
     pub fn set_line_contrast(&mut self, ratio: f64) {
         self.line_contrast = ratio.max(0.0);
+    }
+
+    /// Sets the widest probe (px) [`Prober::track`] keeps (default: any). A CTR is nowhere
+    /// wider than at its base; in the frame alone, a scene line running beside the tube
+    /// widens its profile step by step.
+    pub fn set_max_width(&mut self, width_px: f64) {
+        self.max_width = if width_px > 0.0 {
+            width_px
+        } else {
+            f64::INFINITY
+        };
     }
 
     /// The image's width and height (px).
@@ -391,6 +404,7 @@ impl<'a> Prober<'a> {
                 .filter(|p| {
                     p.width >= 0.5 * w_ref
                         && p.width <= 1.5 * w_ref
+                        && p.width <= self.max_width
                         && p.offset.abs() <= 0.25 * w_ref + 0.75
                         && p.peak >= self.line_contrast * p.flank
                 });

@@ -37,19 +37,19 @@ pub struct SegmentSettings {
     /// Upper bound of an Otsu threshold. Default 60.
     pub otsu_max: u8,
     /// Step (px) of the coarse grid on which the mask is found and thinned; 0 picks
-    /// `width / 480` clamped to 1..=4. Tubes must be at least about 2.5 steps wide.
+    /// the image's longer side / 480 clamped to 1..=4. Tubes must be at least about 2.5 steps wide.
     pub coarse_step_px: u32,
     /// The robot's component must cover at least this fraction of the image. Default 2e-4.
     pub min_area_fraction: f64,
     /// How far (px) from the base hint the robot's component may start; 0 picks 2 % of the
-    /// image width.
+    /// image's longer side.
     pub base_tolerance_px: f64,
     /// Spacing (px) of the reported centerline points along the curve. Default 2.
     pub spacing_px: f64,
     /// Gaussian smoothing of the centre points along the curve (sigma, px). Default 2.5.
     pub smoothing_px: f64,
     /// Largest half-width (px) of the tube searched across the curve; 0 picks 3 % of the
-    /// image width.
+    /// image's longer side.
     pub max_half_width_px: f64,
     /// A centerline shorter than this (px) is reported as `too_short`. Default 8.
     pub min_length_px: f64,
@@ -181,30 +181,30 @@ impl SegmentSettings {
         Ok(())
     }
 
-    /// The coarse step for an image `width` px wide.
-    pub fn coarse_step_for(&self, width: u32) -> usize {
+    /// The coarse step for an image whose longer side is `size` px.
+    pub fn coarse_step_for(&self, size: u32) -> usize {
         if self.coarse_step_px > 0 {
             self.coarse_step_px as usize
         } else {
-            (width as usize / 480).clamp(1, 4)
+            (size as usize / 480).clamp(1, 4)
         }
     }
 
-    /// The base tolerance (px) for an image `width` px wide.
-    pub fn base_tolerance_for(&self, width: u32) -> f64 {
+    /// The base tolerance (px) for an image whose longer side is `size` px.
+    pub fn base_tolerance_for(&self, size: u32) -> f64 {
         if self.base_tolerance_px > 0.0 {
             self.base_tolerance_px
         } else {
-            0.02 * f64::from(width)
+            0.02 * f64::from(size)
         }
     }
 
-    /// The largest half-width searched (px) for an image `width` px wide.
-    pub fn max_half_width_for(&self, width: u32) -> f64 {
+    /// The largest half-width searched (px) for an image whose longer side is `size` px.
+    pub fn max_half_width_for(&self, size: u32) -> f64 {
         if self.max_half_width_px > 0.0 {
             self.max_half_width_px
         } else {
-            (0.03 * f64::from(width)).max(6.0)
+            (0.03 * f64::from(size)).max(6.0)
         }
     }
 }

@@ -48,7 +48,7 @@ pub struct RecordedCalibration {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum BaseSource {
     /// The insertion point through the calibration the session recorded (the robot entering
-    /// from the left edge if there is none).
+    /// from an image border if there is none).
     Recorded,
     /// The insertion point through this projection.
     Projection(Projection),
@@ -257,7 +257,7 @@ impl Session {
         Ok(match source {
             BaseSource::Recorded => self
                 .recorded_calibration(camera)?
-                .map_or(BaseHint::LeftEdge, |c| c.projection.base_hint()),
+                .map_or(BaseHint::Border, |c| c.projection.base_hint()),
             BaseSource::Projection(p) => p.base_hint(),
             BaseSource::Hint(h) => *h,
         })

@@ -11,7 +11,7 @@
 //! the faint tube where there is one). Used by `examples/segment_sweep.rs --mode`.
 #![allow(dead_code)]
 
-use ctr_analyze::{Background, BaseHint, RgbImage, Segmentation};
+use ctr_analyze::{Background, BaseHint, ImageBorder, RgbImage, Segmentation};
 use ctr_bench::{RgbFrame, Scene, SimCamera};
 use ctr_rng::Rng;
 use nalgebra::Vector3;
@@ -44,7 +44,9 @@ pub enum Hard {
     ShiftedBackground,
     /// No background frames.
     NoBackground,
-    /// A dark object at the left border in the frame, apart from the robot, and no base given.
+    /// A dark object at the border the robot enters from, apart from the robot, and no base
+    /// given; the frame turned (one in four each: as rendered, mirrored, turned clockwise or
+    /// anticlockwise) so that the robot enters from the left, right, top or bottom border.
     DarkBorderObject,
 }
 
@@ -90,6 +92,8 @@ pub struct HardCase {
     pub background: Option<Background>,
     /// What the segmenter is told about the base.
     pub hint: BaseHint,
+    /// The image border the robot enters from.
+    pub entry: ImageBorder,
     /// The true centerline (px, base first).
     pub truth: Vec<[f64; 2]>,
     /// Where the tube is hidden (`own_colour_band`): the band's centre, unit normal (along
@@ -342,6 +346,7 @@ pub fn hard_case(mode: Hard, cam: &SimCamera, q: &[f64; 6], seed: u64) -> HardCa
     let mut background_shift = (0, 0);
     let mut with_background = true;
     let mut hidden = None;
+    let mut turn = Turn::None;
     match mode {
         Hard::DarkBand | Hard::OwnColourBand => {
             let (centre, tangent) = at_fraction(&line, rng.range(0.35, 0.65));
@@ -509,7 +514,13 @@ pub fn hard_case(mode: Hard, cam: &SimCamera, q: &[f64; 6], seed: u64) -> HardCa
                 }
             };
             behind(&mut frame, Some(&mask), &blob);
-            hint = BaseHint::LeftEdge;
+            hint = BaseHint::Border;
+            turn = [
+                Turn::None,
+                Turn::Mirror,
+                Turn::Clockwise,
+                Turn::Anticlockwise,
+            ][((rng.uniform() * 4.0) as usize).min(3)];
         }
     }
     let sigma = 2.0;
@@ -519,17 +530,78 @@ pub fn hard_case(mode: Hard, cam: &SimCamera, q: &[f64; 6], seed: u64) -> HardCa
             .map(|_| {
                 let mut b = bg_scene.shifted(background_shift.0, background_shift.1);
                 b.gain(background_gain);
-                b.finish(&mut rng, sigma, quality)
+                turn.image(&b.finish(&mut rng, sigma, quality))
             })
             .collect();
         let views: Vec<_> = frames.iter().map(RgbImage::view).collect();
         Background::median(&views).unwrap()
     });
+    let (w, h) = (frame.width, frame.height);
     HardCase {
-        frame: frame.finish(&mut rng, sigma, quality),
+        frame: turn.image(&frame.finish(&mut rng, sigma, quality)),
         background,
         hint,
-        truth: line,
+        entry: turn.entry(),
+        truth: line.iter().map(|&p| turn.point(p, w, h)).collect(),
         hidden,
+    }
+}
+
+/// How a rendered frame is turned, so that the robot enters from another border.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Turn {
+    /// As rendered (from the left).
+    None,
+    /// Mirrored left to right (from the right).
+    Mirror,
+    /// A quarter turn clockwise (from the top).
+    Clockwise,
+    /// A quarter turn anticlockwise (from the bottom).
+    Anticlockwise,
+}
+
+impl Turn {
+    /// The border the bench's robot enters from, turned.
+    fn entry(self) -> ImageBorder {
+        match self {
+            Turn::None => ImageBorder::Left,
+            Turn::Mirror => ImageBorder::Right,
+            Turn::Clockwise => ImageBorder::Top,
+            Turn::Anticlockwise => ImageBorder::Bottom,
+        }
+    }
+
+    /// Where pixel `p` of a `w` x `h` frame goes (pixel centres at integers).
+    fn point(self, p: [f64; 2], w: u32, h: u32) -> [f64; 2] {
+        let (w, h) = (f64::from(w) - 1.0, f64::from(h) - 1.0);
+        match self {
+            Turn::None => p,
+            Turn::Mirror => [w - p[0], p[1]],
+            Turn::Clockwise => [h - p[1], p[0]],
+            Turn::Anticlockwise => [p[1], w - p[0]],
+        }
+    }
+
+    /// The frame turned.
+    fn image(self, img: &RgbImage) -> RgbImage {
+        let (w, h) = (img.width, img.height);
+        let (tw, th) = match self {
+            Turn::None | Turn::Mirror => (w, h),
+            Turn::Clockwise | Turn::Anticlockwise => (h, w),
+        };
+        let mut data = vec![0u8; img.data.len()];
+        for y in 0..h {
+            for x in 0..w {
+                let q = self.point([f64::from(x), f64::from(y)], w, h);
+                let (tx, ty) = (q[0] as usize, q[1] as usize);
+                let (from, to) = (3 * (y * w + x) as usize, 3 * (ty * tw as usize + tx));
+                data[to..to + 3].copy_from_slice(&img.data[from..from + 3]);
+            }
+        }
+        RgbImage {
+            width: tw,
+            height: th,
+            data,
+        }
     }
 }
