@@ -263,15 +263,19 @@ impl<'a> Difference<'a> {
             self.plain_at(x, y, a, b, plain_difference(a, b))
         } else {
             let b = self.background_at(x, y);
-            shadowed_difference(a, &b, plain_difference(a, &b), |n| {
-                self.neighbour(x, y, n).map(|(nx, ny)| {
-                    super::shadow::plainly_not_light(
-                        self.image_at(nx, ny),
-                        &self.background_at(nx, ny),
-                    )
-                })
-            })
+            self.registered_at(x, y, a, &b, plain_difference(a, &b))
         }
+    }
+
+    /// [`Difference::at`] against the registered background, given the frame's pixel `a`, the
+    /// registered background's `b` and their plain difference `d`.
+    #[inline]
+    fn registered_at(&self, x: usize, y: usize, a: &[u8], b: &[u8], d: u8) -> u8 {
+        shadowed_difference(a, b, d, |n| {
+            self.neighbour(x, y, n).map(|(nx, ny)| {
+                super::shadow::plainly_not_light(self.image_at(nx, ny), &self.background_at(nx, ny))
+            })
+        })
     }
 
     /// [`Difference::at`] on the fast path (the background as it is), given the frame's pixel
@@ -355,9 +359,21 @@ impl<'a> CachedDifference<'a> {
         let (x0, y0) = (bx * BLOCK, by * BLOCK);
         let (x1, y1) = ((x0 + BLOCK).min(d.width), (y0 + BLOCK).min(d.height));
         if !d.is_plain() {
+            // The registered background read row by row: its source row and columns clamped
+            // once per row, the frame's pixels in order.
+            let (w, h) = (d.width as i64, d.height as i64);
+            let g = d.gain;
             for y in y0..y1 {
-                for x in x0..x1 {
-                    self.values[y * d.width + x] = d.at(x, y);
+                let sy = (y as i64 - d.shift[1]).clamp(0, h - 1) as usize;
+                let src = &d.background[3 * sy * d.width..3 * (sy + 1) * d.width];
+                let row = y * d.width;
+                let img = &d.image[(row + x0) * 3..(row + x1) * 3];
+                let out = &mut self.values[row + x0..row + x1];
+                for (x, (o, a)) in (x0..).zip(out.iter_mut().zip(img.chunks_exact(3))) {
+                    let sx = (x as i64 - d.shift[0]).clamp(0, w - 1) as usize;
+                    let b = &src[3 * sx..3 * sx + 3];
+                    let b = [scale(b[0], g[0]), scale(b[1], g[1]), scale(b[2], g[2])];
+                    *o = d.registered_at(x, y, a, &b, plain_difference(a, &b));
                 }
             }
             return;
