@@ -100,8 +100,34 @@ fn a_moved_and_brightened_camera_is_registered() {
         for g in s.registration.gain {
             assert!((g - 1.0 / 1.15).abs() < 0.02, "{k}: {g}");
         }
+        // The same everywhere: no gain per region.
+        assert_eq!(s.registration.regional_gain, None, "{k}");
         let (line, tip) = case.errors(&s);
         assert!(case.traced_whole(&s), "{k} {q:?}: {line} px, tip {tip} px");
+    }
+}
+
+/// The background 5 % darker than the frame at one side and 35 % brighter at the other (the
+/// light changed over part of the scene): the gain is estimated per tile, rises across the
+/// tiles towards the side where the background is darker, and the whole robot is traced on
+/// every one of 6 random configurations (fixed seed; `segment_sweep --mode uneven_exposure`
+/// measures 100 of 100, against 70 with one gain, 21 of those `ok` but wrong).
+#[test]
+fn light_changed_over_part_of_the_scene_is_registered_by_region() {
+    use ctr_analyze::segment::GAIN_TILES;
+    let results = sweep(Hard::UnevenExposure, 6, 23);
+    for (k, (case, s)) in results.iter().enumerate() {
+        assert!(s.is_ok(), "{k}: {:?}", s.status);
+        let tiles = s.registration.regional_gain.expect("a gain per region");
+        // The frame over the background: about 1 / 1.35 on the background's bright side.
+        let (first, last) = (tiles[0][1], tiles[GAIN_TILES[0] - 1][1]);
+        let (low, high) = (first.min(last), first.max(last));
+        assert!(
+            (0.72..0.82).contains(&low) && (0.98..1.1).contains(&high),
+            "{k}: {tiles:?}"
+        );
+        let (line, tip) = case.errors(s);
+        assert!(case.traced_whole(s), "{k}: {line} px, tip {tip} px");
     }
 }
 

@@ -183,6 +183,8 @@ pub(crate) struct Difference<'a> {
     pub height: usize,
     pub shift: [i64; 2],
     pub gain: [u32; 3],
+    /// A gain per [`super::register::GAIN_BLOCK`] block (row by row) instead of `gain`.
+    pub block_gain: Option<&'a [[u32; 3]]>,
 }
 
 impl<'a> Difference<'a> {
@@ -195,6 +197,7 @@ impl<'a> Difference<'a> {
             height,
             shift: [0, 0],
             gain: [256; 3],
+            block_gain: None,
         }
     }
 
@@ -213,10 +216,29 @@ impl<'a> Difference<'a> {
         }
     }
 
+    /// With a gain per block (`Registration::block_gains` of the same size), used instead
+    /// of the one gain.
+    pub fn with_block_gains(self, blocks: Option<&'a [[u32; 3]]>) -> Self {
+        Self {
+            block_gain: blocks,
+            ..self
+        }
+    }
+
     /// Whether the background is used as it is (the fast path).
     #[inline]
     pub fn is_plain(&self) -> bool {
-        self.shift == [0, 0] && self.gain == [256; 3]
+        self.shift == [0, 0] && self.gain == [256; 3] && self.block_gain.is_none()
+    }
+
+    /// The gain at column `x`, row `y`.
+    #[inline]
+    fn gain_at(&self, x: usize, y: usize) -> [u32; 3] {
+        use super::register::GAIN_BLOCK;
+        match self.block_gain {
+            Some(b) => b[(y / GAIN_BLOCK) * self.width.div_ceil(GAIN_BLOCK) + x / GAIN_BLOCK],
+            None => self.gain,
+        }
     }
 
     /// The registered background's pixel at column `x`, row `y`.
@@ -226,10 +248,11 @@ impl<'a> Difference<'a> {
         let sx = (x as i64 - self.shift[0]).clamp(0, w - 1) as usize;
         let sy = (y as i64 - self.shift[1]).clamp(0, h - 1) as usize;
         let j = 3 * (sy * self.width + sx);
+        let g = self.gain_at(x, y);
         [
-            scale(self.background[j], self.gain[0]),
-            scale(self.background[j + 1], self.gain[1]),
-            scale(self.background[j + 2], self.gain[2]),
+            scale(self.background[j], g[0]),
+            scale(self.background[j + 1], g[1]),
+            scale(self.background[j + 2], g[2]),
         ]
     }
 
@@ -313,7 +336,7 @@ impl<'a> Difference<'a> {
 }
 
 /// Side of the blocks [`CachedDifference`] computes at a time (px).
-const BLOCK: usize = 16;
+const BLOCK: usize = super::register::GAIN_BLOCK;
 
 /// The difference image computed lazily, a 16x16 block at a time, into a byte buffer: probes
 /// across the tube revisit the same pixels many times, and one byte per pixel instead of six
@@ -361,8 +384,9 @@ impl<'a> CachedDifference<'a> {
         if !d.is_plain() {
             // The registered background read row by row: its source row and columns clamped
             // once per row, the frame's pixels in order.
+            // One gain per block (the cache's blocks are the gain's).
             let (w, h) = (d.width as i64, d.height as i64);
-            let g = d.gain;
+            let g = d.gain_at(x0, y0);
             for y in y0..y1 {
                 let sy = (y as i64 - d.shift[1]).clamp(0, h - 1) as usize;
                 let src = &d.background[3 * sy * d.width..3 * (sy + 1) * d.width];

@@ -1,7 +1,8 @@
 //! Segmenting the robot's centerline in one camera frame ([`Segmenter::segment`]):
 //!
-//! 1. the background registered to the frame (exposure gain per channel, a whole-pixel shift
-//!    of up to a few pixels, `register.rs`); the difference from it sampled on a coarse grid
+//! 1. the background registered to the frame (exposure gain per channel, per region where the
+//!    light changed over part of the scene, and a whole-pixel shift of up to a few pixels,
+//!    `register.rs`); the difference from it sampled on a coarse grid
 //!    (`mask.rs`), Otsu's threshold, a 3x3 closing, 8-connected components;
 //! 2. the component holding the base ([`BaseHint`]; without a base, the thinnest of the
 //!    largest), holes filled, thinned (Zhang–Suen with lookup tables and a work list,
@@ -39,7 +40,7 @@ use serde::{Deserialize, Serialize};
 
 pub use background::{Background, MAX_MEDIAN_FRAMES};
 pub use overlay::{draw_centerline, overlay};
-pub use register::Registration;
+pub use register::{GAIN_TILES, Registration};
 pub use settings::{SegmentSettings, Threshold};
 
 use crate::curve::{self, Point};
@@ -393,7 +394,9 @@ impl Segmenter {
         let s = &self.settings;
         let (w, h) = (image.width as usize, image.height as usize);
         let bg = background.image();
-        let diff = Difference::registered(image.data, &bg.data, w, h, &diff_run.registration);
+        let blocks = diff_run.registration.block_gains(w, h);
+        let diff = Difference::registered(image.data, &bg.data, w, h, &diff_run.registration)
+            .with_block_gains(blocks.as_deref());
         let threshold = f64::from(diff_run.threshold);
         let width = traced.mean_width_px?;
         let line_c = curve::resample(&traced.centerline, 1.0);
@@ -560,8 +563,11 @@ impl Segmenter {
         };
         if !s.register_gain {
             registration.gain = [1.0; 3];
+            registration.regional_gain = None;
         }
-        let diff = Difference::registered(image.data, &bg.data, w, h, &registration);
+        let blocks = registration.block_gains(w, h);
+        let diff = Difference::registered(image.data, &bg.data, w, h, &registration)
+            .with_block_gains(blocks.as_deref());
         let step = s.coarse_step_for(image.width.max(image.height));
         let (coarse, hist) = mask::coarse_difference(&diff, step);
         let threshold = match s.threshold {

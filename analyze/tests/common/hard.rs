@@ -2,7 +2,8 @@
 //! segmenter (issue 13): the tube crossing a black band or a band of its own colour, a
 //! background that already holds the base of the robot, a faint 2 px distal tube over a dotted
 //! white board ending on a dot, shadow folds beside the tube, a background shifted by a few
-//! pixels with another exposure, no background at all, and a dark object at the image border.
+//! pixels with another exposure, no background at all, a dark object at the image border, and
+//! a background lit unevenly against the frame.
 //!
 //! Each case is composited from the bench's clean renders: the robot's pixels are those where
 //! the frame with the robot differs from the one without, the scene's additions are painted
@@ -44,6 +45,9 @@ pub enum Hard {
     ShiftedBackground,
     /// No background frames.
     NoBackground,
+    /// The background 5 % darker than the frame at one side and 35 % brighter at the other,
+    /// evenly across (the light over part of the scene changed between them).
+    UnevenExposure,
     /// A dark object at the border the robot enters from, apart from the robot, and no base
     /// given; the frame turned (one in four each: as rendered, mirrored, turned clockwise or
     /// anticlockwise) so that the robot enters from the left, right, top or bottom border.
@@ -52,7 +56,7 @@ pub enum Hard {
 
 impl Hard {
     /// Every mode, in the issue's order.
-    pub const ALL: [Hard; 8] = [
+    pub const ALL: [Hard; 9] = [
         Hard::DarkBand,
         Hard::OwnColourBand,
         Hard::BaseInBackground,
@@ -61,6 +65,7 @@ impl Hard {
         Hard::ShiftedBackground,
         Hard::NoBackground,
         Hard::DarkBorderObject,
+        Hard::UnevenExposure,
     ];
 
     /// The mode's name on the command line.
@@ -74,6 +79,7 @@ impl Hard {
             Hard::ShiftedBackground => "shifted_background",
             Hard::NoBackground => "no_background",
             Hard::DarkBorderObject => "dark_border_object",
+            Hard::UnevenExposure => "uneven_exposure",
         }
     }
 
@@ -195,9 +201,16 @@ impl Canvas {
     }
 
     /// Scale every pixel by `gain`.
-    fn gain(&mut self, gain: f64) {
-        for v in &mut self.data {
-            *v = (f64::from(*v) * gain).round().clamp(0.0, 255.0) as u8;
+    /// Each pixel scaled by a gain from `left` at the left edge to `right` at the right one
+    /// (rounded, saturated).
+    fn gain_across(&mut self, left: f64, right: f64) {
+        let w = self.width as usize;
+        let span = (w.max(2) - 1) as f64;
+        for (k, px) in self.data.chunks_exact_mut(3).enumerate() {
+            let g = left + (right - left) * (k % w) as f64 / span;
+            for v in px {
+                *v = (f64::from(*v) * g).round().clamp(0.0, 255.0) as u8;
+            }
         }
     }
 
@@ -342,7 +355,7 @@ pub fn hard_case(mode: Hard, cam: &SimCamera, q: &[f64; 6], seed: u64) -> HardCa
     // noise.
     let mut bg_scene = without;
     let mut hint = base_hint(cam);
-    let mut background_gain = 1.0;
+    let mut exposure = (1.0, 1.0);
     let mut background_shift = (0, 0);
     let mut with_background = true;
     let mut hidden = None;
@@ -464,9 +477,16 @@ pub fn hard_case(mode: Hard, cam: &SimCamera, q: &[f64; 6], seed: u64) -> HardCa
         }
         Hard::ShiftedBackground => {
             background_shift = (2, -3);
-            background_gain = 1.15;
+            exposure = (1.15, 1.15);
         }
         Hard::NoBackground => with_background = false,
+        Hard::UnevenExposure => {
+            exposure = if rng.uniform() < 0.5 {
+                (0.95, 1.35)
+            } else {
+                (1.35, 0.95)
+            };
+        }
         Hard::DarkBorderObject => {
             // Without a base the centerline is not cut at the insertion point: it starts where
             // the tube leaves the guide, so the truth runs back along the base's straight part
@@ -529,7 +549,7 @@ pub fn hard_case(mode: Hard, cam: &SimCamera, q: &[f64; 6], seed: u64) -> HardCa
         let frames: Vec<RgbImage> = (0..5)
             .map(|_| {
                 let mut b = bg_scene.shifted(background_shift.0, background_shift.1);
-                b.gain(background_gain);
+                b.gain_across(exposure.0, exposure.1);
                 turn.image(&b.finish(&mut rng, sigma, quality))
             })
             .collect();
