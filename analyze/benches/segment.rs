@@ -95,6 +95,13 @@ fn bench(c: &mut Criterion) {
         height: full.frame.height,
         data: moved,
     };
+    // Registered by one shift and one gain (the same over the whole image).
+    let r = full.segmenter.segment(moved.view(), &full.base).registration;
+    assert_eq!(
+        (r.shift_px, r.regional_gain.is_none()),
+        ([2, -3], true),
+        "{r:?}"
+    );
     group.bench_function("1920x1080/decoded_moved_camera", |b| {
         b.iter(|| full.segmenter.segment(moved.view(), &full.base))
     });
