@@ -96,7 +96,10 @@ fn bench(c: &mut Criterion) {
         data: moved,
     };
     // Registered by one shift and one gain (the same over the whole image).
-    let r = full.segmenter.segment(moved.view(), &full.base).registration;
+    let r = full
+        .segmenter
+        .segment(moved.view(), &full.base)
+        .registration;
     assert_eq!(
         (r.shift_px, r.regional_gain.is_none()),
         ([2, -3], true),

@@ -86,7 +86,7 @@ fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut()
                 });
                 println!(
                     "  {} #{k} ({:?}) {} {:?}: line {line:.1} px, tip {tip:.1} px ({along:+.1} along), {} points, confidence {:.2}, bridged {:?} \
-                     ({} misbridged), base {:?} at {:?}",
+                     ({} misbridged), base {:?} at {:?} (enters at {:?})",
                     mode.name(),
                     views[v],
                     s.status.key(),
@@ -96,7 +96,8 @@ fn hard_sweep(modes: &[Hard], count: usize, seed: u64, uniform: &mut dyn FnMut()
                     s.bridged,
                     case.misbridged(&s),
                     s.base_choice,
-                    s.base_border
+                    s.base_border,
+                    case.entry
                 );
             }
             if !s.is_ok() {

@@ -26,9 +26,10 @@ fn every_hard_mode_renders_with_its_feature() {
         assert_eq!(Hard::from_name(mode.name()), Some(mode));
         let case = hard_case(mode, &cam, &Q, 5);
         let size = (case.frame.width, case.frame.height);
-        // Only the dark border object's frames are turned (portrait when a quarter turn).
+        // Only the frames without a base are turned (portrait when a quarter turn).
+        let turned = matches!(mode, Hard::DarkBorderObject | Hard::BareFrame);
         assert!(
-            size == (640, 360) || (mode == Hard::DarkBorderObject && size == (360, 640)),
+            size == (640, 360) || (turned && size == (360, 640)),
             "{mode:?}: {size:?}"
         );
         assert!(case.truth.len() > 10, "{mode:?}");
@@ -41,14 +42,10 @@ fn every_hard_mode_renders_with_its_feature() {
         }
         assert_eq!(
             case.background.is_none(),
-            mode == Hard::NoBackground,
+            matches!(mode, Hard::NoBackground | Hard::BareFrame),
             "{mode:?}"
         );
-        assert_eq!(
-            matches!(case.hint, BaseHint::Border),
-            mode == Hard::DarkBorderObject,
-            "{mode:?}"
-        );
+        assert_eq!(matches!(case.hint, BaseHint::Border), turned, "{mode:?}");
     }
     // The faint tube extends the truth 40-70 px beyond the robot's projected tip.
     let plain = hard_case(Hard::ShiftedBackground, &cam, &Q, 5);
@@ -321,10 +318,45 @@ fn shadow_folds_beside_the_tube_do_not_pull_the_centerline() {
     assert!(whole >= 7, "{whole} of 8 traced whole");
 }
 
+/// Neither a background nor a base: where the robot enters is found in the frame alone (the
+/// widest thin structure crossing lines along the borders, traced inward), on each of 8
+/// random configurations (fixed seed) at the border it enters from, and traced at
+/// `low_confidence`; at least 2 of the traces are right (`segment_sweep --mode bare_frame`: 43
+/// of 100, the border it enters from found on all 100).
+#[test]
+fn without_a_background_or_a_base_the_entry_is_found_in_the_frame() {
+    use ctr_analyze::BaseChoice;
+    let cams = [
+        camera(CameraView::Yz, 640, 360, 80, 21),
+        camera(CameraView::Xz, 640, 360, 80, 21),
+    ];
+    let seg = Segmenter::without_background(SegmentSettings::default()).unwrap();
+    let mut rng = ctr_rng::Rng::new(27, 0);
+    let mut right = 0;
+    for k in 0..8 {
+        let q = random_q(|| rng.uniform());
+        let case = hard_case(Hard::BareFrame, &cams[k % 2], &q, 2700 + k as u64);
+        let s = seg.segment(case.frame.view(), &case.hint);
+        assert_eq!(
+            s.status,
+            SegmentStatus::LowConfidence,
+            "{k}: {:?}",
+            s.detail
+        );
+        assert_eq!(s.base_choice, BaseChoice::WidestEntry, "{k}");
+        assert_eq!(s.base_border, Some(case.entry), "{k}");
+        let (line, tip) = case.errors(&s);
+        if line <= 2.0 && tip <= 5.0 {
+            right += 1;
+        }
+    }
+    assert!(right >= 2, "{right} of 8 right");
+}
+
 /// Without a background the robot is traced in the frame alone, from the base along its
 /// direction, and the result is `low_confidence` (a line of the scene is as much a ridge as the
 /// tube): never `ok`. Of 8 random configurations (fixed seed) at least 2 of those traces are
-/// right all the same (`segment_sweep --mode no_background`: 32 of 100). Without the base's
+/// right all the same (`segment_sweep --mode no_background`: 41 of 100). Without the base's
 /// direction there is nothing to start from: `no_robot`, saying so.
 #[test]
 fn without_a_background_the_frame_alone_is_traced_at_low_confidence() {

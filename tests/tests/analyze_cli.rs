@@ -109,6 +109,25 @@ fn segment_prints_a_base_first_centerline_as_json_and_draws_an_overlay() {
     let evidence: Vec<f64> = serde_json::from_value(v["evidence"].clone()).unwrap();
     assert!(line.len() > 20 && evidence.len() == line.len());
     assert!(v["confidence"].as_f64().unwrap() <= 0.5);
+    // Without a background or a base: from where the robot enters, at the left border (the
+    // centerline starts where the tube leaves the guide, left of the insertion point).
+    let o = run(&["segment", &img, "--json"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["status"], "low_confidence");
+    assert_eq!(
+        (&v["base_choice"], &v["base_border"]),
+        (
+            &serde_json::json!("widest_entry"),
+            &serde_json::json!("left")
+        )
+    );
+    let line: Vec<[f64; 2]> = serde_json::from_value(v["centerline"].clone()).unwrap();
+    assert!(
+        line.len() > 20 && line[0][0] < base[0],
+        "{:?}",
+        line.first()
+    );
 }
 
 #[test]
@@ -145,10 +164,14 @@ fn bad_inputs_exit_2_naming_the_file() {
     let o = run(&["segment", &missing, "--background", &bg]);
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o.stderr).contains(&missing));
-    // No background.
-    let o = run(&["segment", &img]);
+    // No background, a base without its direction: nothing to trace the image alone from.
+    let o = run(&["segment", &img, "--base", "100,100"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o.stderr).contains("--background"));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains("--background") && err.contains("--direction"),
+        "{err}"
+    );
     // A background of another size.
     let small = dir.join("small.png");
     ctr_analyze::RgbImage {

@@ -17,7 +17,9 @@ pub struct SegmentArgs {
     /// The image (JPEG or PNG). Not with --session.
     pub(super) image: Option<PathBuf>,
     /// The background: an image of the same scene without the robot. Without it (an IMAGE
-    /// alone) the robot is traced in the image itself from --base along --direction, and the
+    /// alone) the robot is traced in the image itself, from --base along --direction, or
+    /// without them from where it enters at an image border (the widest thin structure
+    /// crossing lines along the borders, traced inward; base_choice widest_entry), and the
     /// result is low_confidence.
     #[arg(long, value_name = "IMAGE")]
     pub(super) background: Option<PathBuf>,
@@ -28,7 +30,8 @@ pub struct SegmentArgs {
     #[arg(long, value_name = "X,Y", value_parser = parse_point)]
     pub(super) base: Option<[f64; 2]>,
     /// The image direction the robot leaves the base in, `DX,DY` (need not be unit; e.g.
-    /// `1,0` for a robot entering from the left). Needed without --background.
+    /// `1,0` for a robot entering from the left). Needed with --base and without
+    /// --background.
     #[arg(long, value_name = "DX,DY", value_parser = parse_point, requires = "base")]
     pub(super) direction: Option<[f64; 2]>,
     /// Take the image from this session file instead (with --camera and --frame).
@@ -136,13 +139,13 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
         let image = RgbImage::load(path)?;
         let background = match &args.background {
             Some(bg) => Some(Background::from_image(RgbImage::load(bg)?)),
-            None if args.direction.is_some() => None,
-            None => bail!(
-                "{}: a background is needed (--background IMAGE, the same view without the \
-                 robot), or the base and its direction to trace the image alone (--base X,Y \
-                 --direction DX,DY), or take the frame from a session with --session",
+            None if args.base.is_some() && args.direction.is_none() => bail!(
+                "{}: without --background the image is traced alone, from --base along \
+                 --direction DX,DY (give both, or neither to find where the robot enters at \
+                 a border), or take the frame from a session with --session",
                 path.display()
             ),
+            None => None,
         };
         (
             image,

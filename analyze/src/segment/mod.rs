@@ -103,6 +103,11 @@ pub enum BaseChoice {
     /// are about as wide; base at the end nearer an image border.
     #[serde(alias = "left_edge_thinnest")]
     NearerBorder,
+    /// Neither a base nor a background given ([`BaseHint::Border`] on the frame alone): of
+    /// the thin structures (2 px to twice the largest half-width) that cross lines 4, 16, 32
+    /// and 48 px inside each image border, the one traced inward with the greatest width
+    /// times the square root of its length; its base is where it crosses the line.
+    WidestEntry,
 }
 
 /// An image border.
@@ -453,22 +458,11 @@ impl Segmenter {
     /// The robot traced by its contrast in the frame alone, from the base ([`contrast.rs`]).
     fn run_contrast(&self, image: ImageRef<'_>, base: &BaseHint) -> Segmentation {
         let s = &self.settings;
-        let BaseHint::Pixel {
-            x,
-            y,
-            direction: Some(direction),
-        } = base
-        else {
-            return Segmentation::failed(
-                SegmentStatus::NoRobot,
-                "no background difference at the base, and tracing the frame alone needs the \
-                 base and its direction (the insertion point through a calibration)",
-            );
-        };
         let threshold = f64::from(s.contrast_threshold);
+        let max_half_px = s.max_half_width_for(image.width.max(image.height));
         let tracing = trace::Tracing {
             sigma_px: s.smoothing_px,
-            max_half_px: s.max_half_width_for(image.width.max(image.height)),
+            max_half_px,
             threshold,
             step_px: 1.0,
             width_estimate_px: 0.0,
@@ -483,9 +477,54 @@ impl Segmenter {
             traced_by: TracedBy::Contrast,
             ..Segmentation::failed(status, detail)
         };
-        let Some((line, bridges, width)) =
-            contrast::trace_from_base(image, [*x, *y], *direction, &tracing)
-        else {
+        let (traced, base_choice, base_border) = match base {
+            BaseHint::Pixel {
+                x,
+                y,
+                direction: Some(direction),
+            } => (
+                contrast::trace_from_base(image, [*x, *y], *direction, &tracing),
+                BaseChoice::Given,
+                None,
+            ),
+            BaseHint::Pixel {
+                direction: None, ..
+            } => {
+                return Segmentation::failed(
+                    SegmentStatus::NoRobot,
+                    "no background difference at the base, and tracing the frame alone needs \
+                     the base and its direction (the insertion point through a calibration)",
+                );
+            }
+            BaseHint::Border => {
+                // Where the robot enters: of the thin structures crossing lines along the
+                // borders, the one traced farthest inward at the greatest width.
+                let min_length = s.min_length_px;
+                let best = contrast::entries(image, threshold, 2.0 * max_half_px)
+                    .into_iter()
+                    .filter_map(|e| {
+                        let t = contrast::trace_from_base(image, e.point, e.direction, &tracing)?;
+                        (curve::length(&t.0) >= min_length).then_some((t, e.border))
+                    })
+                    .max_by(|a, b| {
+                        let score = |t: &(Vec<Point>, Vec<Vec<Point>>, f64)| {
+                            t.2 * curve::length(&t.0).sqrt()
+                        };
+                        score(&a.0).total_cmp(&score(&b.0))
+                    });
+                match best {
+                    Some((t, border)) => (Some(t), BaseChoice::WidestEntry, Some(border)),
+                    None => {
+                        return fail(
+                            SegmentStatus::NoRobot,
+                            "without a background or a base, no thin structure entering from \
+                             an image border could be traced",
+                        );
+                    }
+                }
+            }
+        };
+        let Some((line, bridges, width)) = traced else {
             return fail(
                 SegmentStatus::NoRobot,
                 "no tube leaves the base along its direction in the frame",
@@ -505,6 +544,8 @@ impl Segmenter {
             mean_width_px: Some(width),
             threshold: s.contrast_threshold,
             traced_by: TracedBy::Contrast,
+            base_choice,
+            base_border,
             ..self.found(line, bridged, evidence)
         }
     }

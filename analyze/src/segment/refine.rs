@@ -32,6 +32,8 @@ pub(crate) struct Probe {
     /// The median of the profile beside the tube (from 1 to 3 px outside each edge; 0 where
     /// the profile does not reach there).
     pub flank: f64,
+    /// On the frame's own contrast, the mean colour (RGB) of the profile inside the tube.
+    pub colour: Option<[f32; 3]>,
 }
 
 /// What the probes sample: the difference from the background, or the frame's own contrast
@@ -133,6 +135,11 @@ fn profile(
     }
 }
 
+/// Half the sum of absolute differences of two colours.
+pub(crate) fn colour_distance(a: [f32; 3], b: [f32; 3]) -> f32 {
+    0.5 * a.iter().zip(&b).map(|(x, y)| (x - y).abs()).sum::<f32>()
+}
+
 /// The outward half-peak crossing from the run edge `edge` (index of the outermost sample at
 /// or above threshold), moving by `step` (-1 left, +1 right); a fractional index.
 fn half_peak_edge(v: &[f64], edge: usize, inward: isize, peak: usize) -> Option<f64> {
@@ -204,6 +211,7 @@ pub(crate) struct Prober<'a> {
     dt: f64,
     line_contrast: f64,
     max_width: f64,
+    appearance: Option<([f32; 3], f32)>,
 }
 
 impl<'a> Prober<'a> {
@@ -229,6 +237,7 @@ impl<'a> Prober<'a> {
             dt: DT,
             line_contrast: 0.0,
             max_width: f64::INFINITY,
+            appearance: None,
         }
     }
 
@@ -248,6 +257,14 @@ impl<'a> Prober<'a> {
         } else {
             f64::INFINITY
         };
+    }
+
+    /// Sets the tube's colour (RGB) and how far (half the sum of absolute differences) a
+    /// probe's mean colour inside the tube may be from it to be kept by [`Prober::track`], on
+    /// the frame's own contrast: a CTR's tubes are of one material, a line of the scene that
+    /// crosses or touches it is another colour.
+    pub fn set_appearance(&mut self, colour: [f32; 3], tolerance: f32) {
+        self.appearance = Some((colour, tolerance));
     }
 
     /// The image's width and height (px).
@@ -359,13 +376,33 @@ impl<'a> Prober<'a> {
             let mid = flanks.len() / 2;
             *flanks.select_nth_unstable_by(mid, f64::total_cmp).1
         };
+        let colour = match &self.diff {
+            Field::Contrast(c) => {
+                let inside: Vec<&[f32; 3]> =
+                    c.rgb.get(lo..=hi).into_iter().flatten().flatten().collect();
+                (!inside.is_empty()).then(|| {
+                    let n = inside.len() as f32;
+                    [0, 1, 2].map(|k| inside.iter().map(|v| v[k]).sum::<f32>() / n)
+                })
+            }
+            Field::Difference(_) => None,
+        };
         Some(Probe {
             centre: [p[0] + offset * n[0], p[1] + offset * n[1]],
             offset,
             width,
             peak,
             flank,
+            colour,
         })
+    }
+
+    /// Whether a probe's colour is the tube's ([`Prober::set_appearance`]; any without one).
+    fn looks_like_the_tube(&self, p: &Probe) -> bool {
+        match (self.appearance, p.colour) {
+            (Some((tube, tolerance)), Some(c)) => colour_distance(tube, c) <= tolerance,
+            _ => true,
+        }
     }
 
     /// Follows the tube from `start` along the unit direction `dir` in steps of 1 px, probing
@@ -405,6 +442,7 @@ impl<'a> Prober<'a> {
                     p.width >= 0.5 * w_ref
                         && p.width <= 1.5 * w_ref
                         && p.width <= self.max_width
+                        && self.looks_like_the_tube(p)
                         && p.offset.abs() <= 0.25 * w_ref + 0.75
                         && p.peak >= self.line_contrast * p.flank
                 });

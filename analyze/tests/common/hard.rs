@@ -45,6 +45,9 @@ pub enum Hard {
     ShiftedBackground,
     /// No background frames.
     NoBackground,
+    /// No background frames and no base given: where the robot enters is found in the frame
+    /// alone; the frame turned as for [`Hard::DarkBorderObject`].
+    BareFrame,
     /// The background 5 % darker than the frame at one side and 35 % brighter at the other,
     /// evenly across (the light over part of the scene changed between them).
     UnevenExposure,
@@ -56,7 +59,7 @@ pub enum Hard {
 
 impl Hard {
     /// Every mode, in the order.
-    pub const ALL: [Hard; 9] = [
+    pub const ALL: [Hard; 10] = [
         Hard::DarkBand,
         Hard::OwnColourBand,
         Hard::BaseInBackground,
@@ -65,6 +68,7 @@ impl Hard {
         Hard::ShiftedBackground,
         Hard::NoBackground,
         Hard::DarkBorderObject,
+        Hard::BareFrame,
         Hard::UnevenExposure,
     ];
 
@@ -80,6 +84,7 @@ impl Hard {
             Hard::NoBackground => "no_background",
             Hard::DarkBorderObject => "dark_border_object",
             Hard::UnevenExposure => "uneven_exposure",
+            Hard::BareFrame => "bare_frame",
         }
     }
 
@@ -487,24 +492,14 @@ pub fn hard_case(mode: Hard, cam: &SimCamera, q: &[f64; 6], seed: u64) -> HardCa
                 (1.35, 0.95)
             };
         }
+        Hard::BareFrame => {
+            with_background = false;
+            hint = BaseHint::Border;
+            line.splice(0..0, behind_base(cam, frame.width, frame.height));
+            turn = Turn::random(&mut rng);
+        }
         Hard::DarkBorderObject => {
-            // Without a base the centerline is not cut at the insertion point: it starts where
-            // the tube leaves the guide, so the truth runs back along the base's straight part
-            // (s < 0, along -z) as far as the image shows it.
-            let behind_base: Vec<[f64; 2]> = (1..=160)
-                .rev()
-                .filter_map(|k| {
-                    let p = Vector3::new(0.0, 0.0, -0.5 * f64::from(k));
-                    cam.model.project_mm(&p).map(|(x, y)| [x, y])
-                })
-                .filter(|p| {
-                    p[0] >= 0.0
-                        && p[1] >= 0.0
-                        && p[0] < f64::from(frame.width)
-                        && p[1] < f64::from(frame.height)
-                })
-                .collect();
-            line.splice(0..0, behind_base);
+            line.splice(0..0, behind_base(cam, frame.width, frame.height));
             // Apart from the robot (a shadow of something else): above or below its base, at
             // least 25 px clear of the tube's first 60 px.
             let (rx, ry) = (rng.range(20.0, 40.0), rng.range(30.0, 60.0));
@@ -535,12 +530,7 @@ pub fn hard_case(mode: Hard, cam: &SimCamera, q: &[f64; 6], seed: u64) -> HardCa
             };
             behind(&mut frame, Some(&mask), &blob);
             hint = BaseHint::Border;
-            turn = [
-                Turn::None,
-                Turn::Mirror,
-                Turn::Clockwise,
-                Turn::Anticlockwise,
-            ][((rng.uniform() * 4.0) as usize).min(3)];
+            turn = Turn::random(&mut rng);
         }
     }
     let sigma = 2.0;
@@ -567,6 +557,22 @@ pub fn hard_case(mode: Hard, cam: &SimCamera, q: &[f64; 6], seed: u64) -> HardCa
     }
 }
 
+/// Without a base the centerline is not cut at the insertion point: it starts where the tube
+/// leaves the guide, so the truth runs back along the base's straight part (s < 0, along -z)
+/// as far as the image shows it. Those points of a `width` x `height` frame, base last.
+fn behind_base(cam: &SimCamera, width: u32, height: u32) -> Vec<[f64; 2]> {
+    (1..=160)
+        .rev()
+        .filter_map(|k| {
+            let p = Vector3::new(0.0, 0.0, -0.5 * f64::from(k));
+            cam.model.project_mm(&p).map(|(x, y)| [x, y])
+        })
+        .filter(|p| {
+            p[0] >= 0.0 && p[1] >= 0.0 && p[0] < f64::from(width) && p[1] < f64::from(height)
+        })
+        .collect()
+}
+
 /// How a rendered frame is turned, so that the robot enters from another border.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Turn {
@@ -581,6 +587,16 @@ enum Turn {
 }
 
 impl Turn {
+    /// One of the four, equally likely.
+    fn random(rng: &mut Rng) -> Turn {
+        [
+            Turn::None,
+            Turn::Mirror,
+            Turn::Clockwise,
+            Turn::Anticlockwise,
+        ][((rng.uniform() * 4.0) as usize).min(3)]
+    }
+
     /// The border the bench's robot enters from, turned.
     fn entry(self) -> ImageBorder {
         match self {
