@@ -221,7 +221,7 @@ fn a_band_of_the_tubes_own_colour_is_bridged() {
 /// A 2 px light tube, 15 grey levels below a white dotted board, goes on 40-70 px past the
 /// robot's tip and ends on a dot: followed to its end. Of 8 random configurations (fixed
 /// seed) at least 7 are traced whole with the tip within 3 px of the true end (the issue's
-/// tolerance for the flat end); `segment_sweep --mode faint_tip` measures 96-98 of 100 within
+/// tolerance for the flat end); `segment_sweep --mode faint_tip` measures 98-100 of 100 within
 /// 5 px.
 #[test]
 fn a_faint_distal_tube_is_followed_to_its_end_on_a_dot() {

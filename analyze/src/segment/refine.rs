@@ -212,6 +212,7 @@ pub(crate) struct Prober<'a> {
     line_contrast: f64,
     max_width: f64,
     appearance: Option<([f32; 3], f32)>,
+    peaks: Vec<f64>,
 }
 
 impl<'a> Prober<'a> {
@@ -238,6 +239,7 @@ impl<'a> Prober<'a> {
             line_contrast: 0.0,
             max_width: f64::INFINITY,
             appearance: None,
+            peaks: Vec::new(),
         }
     }
 
@@ -265,6 +267,11 @@ impl<'a> Prober<'a> {
     /// crosses or touches it is another colour.
     pub fn set_appearance(&mut self, colour: [f32; 3], tolerance: f32) {
         self.appearance = Some((colour, tolerance));
+    }
+
+    /// The peaks of the probes the last [`Prober::track`] kept, in its order.
+    pub fn tracked_peaks(&self) -> &[f64] {
+        &self.peaks
     }
 
     /// The image's width and height (px).
@@ -423,6 +430,7 @@ impl<'a> Prober<'a> {
         max_steps: usize,
     ) -> Vec<(Point, f64)> {
         let mut out: Vec<(Point, f64)> = Vec::new();
+        self.peaks.clear();
         let mut recent = vec![width];
         let (mut pos, mut last, mut dir) = (start, start, dir);
         let mut misses = 0usize;
@@ -459,6 +467,7 @@ impl<'a> Prober<'a> {
                         dir = [d[0] / dl, d[1] / dl];
                     }
                     out.push((p.centre, p.width));
+                    self.peaks.push(p.peak);
                     recent.push(p.width);
                     (last, pos, misses) = (p.centre, p.centre, 0);
                 }

@@ -24,6 +24,11 @@ const OUTLIER_HALF_WINDOW: usize = 6;
 const FAINT_SEARCH_PX: f64 = 4.0;
 /// How many times its flanks' level a faint continuation's peak must be.
 const FAINT_LINE_CONTRAST: f64 = 2.5;
+/// How many times its own (median) level a faint tube stands out where it crosses a dark mark.
+const MARK_CONTRAST: f64 = 4.0;
+/// Past a dark mark, a faint tube followed for no more than this (px) did not go on: it ended
+/// on the mark, and what was followed is the JPEG ringing around the mark's far edge.
+const MARK_TAIL_PX: usize = 8;
 /// Most gaps bridged along one curve.
 const MAX_BRIDGES: usize = 4;
 
@@ -126,8 +131,14 @@ pub(crate) fn follow_to_tip(
     let mut tip_width = tip_width;
     let mut bridges: Vec<Vec<Point>> = Vec::new();
     let mut threshold_now = threshold;
+    // The peaks of every probe of the faint continuation followed so far.
+    let mut faint_peaks: Vec<f64> = Vec::new();
     loop {
-        let tracked = prober.track(end, dir, tip_width, max_half, threshold_now, max_steps);
+        let mut tracked = prober.track(end, dir, tip_width, max_half, threshold_now, max_steps);
+        if threshold_now < threshold {
+            faint_peaks.extend_from_slice(prober.tracked_peaks());
+            tracked.truncate(off_the_mark(prober.tracked_peaks(), median(&faint_peaks)));
+        }
         centres.extend(tracked.iter().map(|(c, _)| *c));
         tip_width = tracked.last().map_or(tip_width, |(_, w)| *w);
         // Where the evidence ends, the tube may go on fainter (a thin light tube on a light
@@ -198,6 +209,20 @@ pub(crate) fn follow_to_tip(
         }
     }
     Some((line, bridges))
+}
+
+/// How many of a faint tube's tracked probes (1 px apart, with these `peaks`) to keep, the
+/// faint tube's own level being `level` (the median peak of its probes): all, unless the last
+/// that stands out [`MARK_CONTRAST`] times above it (the tube over a dark mark) is followed by
+/// no more than [`MARK_TAIL_PX`] more, which are dropped.
+fn off_the_mark(peaks: &[f64], level: f64) -> usize {
+    if level <= 0.0 {
+        return peaks.len();
+    }
+    match peaks.iter().rposition(|&p| p >= MARK_CONTRAST * level) {
+        Some(j) if peaks.len() - 1 - j <= MARK_TAIL_PX => j + 1,
+        _ => peaks.len(),
+    }
 }
 
 /// The line contrast asked of a far side: that of a faint continuation once the trace has
@@ -297,4 +322,25 @@ fn cut_end(line: &[Point], by: f64) -> Vec<Point> {
     let mut out = line[..k].to_vec();
     out.push(curve::point_at(line, &cum, keep));
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_faint_tube_is_cut_back_to_the_mark_it_ends_on() {
+        // A faint tube (level 20) over a dark mark (up to 250: 4 probes at 80 or more), then
+        // 3 px of ringing: cut after the mark's last probe.
+        let mut peaks = vec![20.0; 30];
+        peaks.extend([120.0, 240.0, 250.0, 130.0, 40.0, 28.0, 26.0]);
+        let level = 20.0;
+        assert_eq!(off_the_mark(&peaks, level), 34);
+        // The tube goes on past the mark for more than 8 px: nothing cut.
+        peaks.extend([20.0; 6]);
+        assert_eq!(off_the_mark(&peaks, level), peaks.len());
+        // No mark at all, or no level: nothing cut.
+        assert_eq!(off_the_mark(&[20.0; 10], level), 10);
+        assert_eq!(off_the_mark(&[250.0, 20.0], 0.0), 2);
+    }
 }
