@@ -7,9 +7,9 @@
 //! continuation, to its tip, as the difference trace is past its skeleton
 //! (`trace::follow_to_tip`), keeping to probes no wider than the base and of its colour (the
 //! tubes are of one material). Without a base the robot's entry is looked for on lines along
-//! the image's borders ([`entries`]). A line of the scene is as much a ridge as the tube is, so these
-//! points carry less evidence ([`CONTRAST_WEIGHT`]): such a trace is `low_confidence` by
-//! default.
+//! the image's borders ([`entries`]). A line of the scene is as much a ridge as the tube is,
+//! so these points carry less evidence ([`CONTRAST_WEIGHT`]): such a trace is
+//! `low_confidence` by default.
 
 use super::ImageBorder;
 use super::refine::Prober;
