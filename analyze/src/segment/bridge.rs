@@ -213,13 +213,13 @@ pub(crate) fn far_side(prober: &mut Prober<'_>, line: &[Point], gap: &Gap) -> Op
             );
             if tracked.len() as f64 >= VERIFY_SHARE * verify_steps as f64 {
                 let first = p.centre;
-                let last = tracked[tracked.len() - 1].0;
+                let last = tracked[tracked.len() - 1].centre;
                 let d = [last[0] - first[0], last[1] - first[1]];
                 let turn = wrap(d[1].atan2(d[0]) - heading).abs();
                 if turn <= MAX_TURN_RAD {
                     let n = d[0].hypot(d[1]);
                     let direction = [d[0] / n, d[1] / n];
-                    let mut widths: Vec<f64> = tracked.iter().map(|(_, w)| *w).collect();
+                    let mut widths: Vec<f64> = tracked.iter().map(|p| p.width).collect();
                     widths.sort_by(f64::total_cmp);
                     return Some(FarSide {
                         start: first,

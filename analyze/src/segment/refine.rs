@@ -124,10 +124,7 @@ fn profile(
             }
             let reference = c.reference;
             out.extend(rgb.iter().map(|v| match (v, reference) {
-                (Some(v), Some(r)) => {
-                    let s: f32 = v.iter().zip(&r).map(|(a, b)| (a - b).abs()).sum();
-                    f64::from(0.5 * s)
-                }
+                (Some(v), Some(r)) => f64::from(colour_distance(*v, r)),
                 _ => 0.0,
             }));
             c.rgb = rgb;
@@ -212,7 +209,6 @@ pub(crate) struct Prober<'a> {
     line_contrast: f64,
     max_width: f64,
     appearance: Option<([f32; 3], f32)>,
-    peaks: Vec<f64>,
 }
 
 impl<'a> Prober<'a> {
@@ -239,7 +235,6 @@ impl<'a> Prober<'a> {
             line_contrast: 0.0,
             max_width: f64::INFINITY,
             appearance: None,
-            peaks: Vec::new(),
         }
     }
 
@@ -267,11 +262,6 @@ impl<'a> Prober<'a> {
     /// crosses or touches it is another colour.
     pub fn set_appearance(&mut self, colour: [f32; 3], tolerance: f32) {
         self.appearance = Some((colour, tolerance));
-    }
-
-    /// The peaks of the probes the last [`Prober::track`] kept, in its order.
-    pub fn tracked_peaks(&self) -> &[f64] {
-        &self.peaks
     }
 
     /// The image's width and height (px).
@@ -418,7 +408,7 @@ impl<'a> Prober<'a> {
     /// the direction follows the kept centres. Misses (where a clutter line crosses under the
     /// tube, or the mask breaks) are stepped over along the current direction; stops after
     /// more than `max(8, 1.5 w)` consecutive misses or `max_steps` steps. Returns the kept
-    /// centres and widths.
+    /// probes.
     #[allow(clippy::too_many_arguments)]
     pub fn track(
         &mut self,
@@ -428,9 +418,8 @@ impl<'a> Prober<'a> {
         max_half: f64,
         threshold: f64,
         max_steps: usize,
-    ) -> Vec<(Point, f64)> {
-        let mut out: Vec<(Point, f64)> = Vec::new();
-        self.peaks.clear();
+    ) -> Vec<Probe> {
+        let mut out: Vec<Probe> = Vec::new();
         let mut recent = vec![width];
         let (mut pos, mut last, mut dir) = (start, start, dir);
         let mut misses = 0usize;
@@ -466,8 +455,7 @@ impl<'a> Prober<'a> {
                         let dl = d[0].hypot(d[1]);
                         dir = [d[0] / dl, d[1] / dl];
                     }
-                    out.push((p.centre, p.width));
-                    self.peaks.push(p.peak);
+                    out.push(p);
                     recent.push(p.width);
                     (last, pos, misses) = (p.centre, p.centre, 0);
                 }

@@ -136,11 +136,12 @@ pub(crate) fn follow_to_tip(
     loop {
         let mut tracked = prober.track(end, dir, tip_width, max_half, threshold_now, max_steps);
         if threshold_now < threshold {
-            faint_peaks.extend_from_slice(prober.tracked_peaks());
-            tracked.truncate(off_the_mark(prober.tracked_peaks(), median(&faint_peaks)));
+            let peaks: Vec<f64> = tracked.iter().map(|p| p.peak).collect();
+            faint_peaks.extend_from_slice(&peaks);
+            tracked.truncate(off_the_mark(&peaks, median(&faint_peaks)));
         }
-        centres.extend(tracked.iter().map(|(c, _)| *c));
-        tip_width = tracked.last().map_or(tip_width, |(_, w)| *w);
+        centres.extend(tracked.iter().map(|p| p.centre));
+        tip_width = tracked.last().map_or(tip_width, |p| p.width);
         // Where the evidence ends, the tube may go on fainter (a thin light tube on a light
         // background): followed at the lower threshold from right there.
         if t.faint_threshold > 0.0 && t.faint_threshold < threshold_now {
