@@ -382,9 +382,8 @@ impl<'a> CachedDifference<'a> {
         let (x0, y0) = (bx * BLOCK, by * BLOCK);
         let (x1, y1) = ((x0 + BLOCK).min(d.width), (y0 + BLOCK).min(d.height));
         if !d.is_plain() {
-            // The registered background read row by row: its source row and columns clamped
-            // once per row, the frame's pixels in order.
-            // One gain per block (the cache's blocks are the gain's).
+            // The registered background read row by row (its source row clamped once per
+            // row), with one gain for the block (the cache's blocks are the gain's).
             let (w, h) = (d.width as i64, d.height as i64);
             let g = d.gain_at(x0, y0);
             for y in y0..y1 {

@@ -609,7 +609,9 @@ impl Segmenter {
         let blocks = registration.block_gains(w, h);
         let diff = Difference::registered(image.data, &bg.data, w, h, &registration)
             .with_block_gains(blocks.as_deref());
-        let step = s.coarse_step_for(image.width.max(image.height));
+        let size = image.width.max(image.height);
+        let max_half_px = s.max_half_width_for(size);
+        let step = s.coarse_step_for(size);
         let (coarse, hist) = mask::coarse_difference(&diff, step);
         let threshold = match s.threshold {
             Threshold::Otsu => (f64::from(mask::otsu(&hist)) * s.otsu_scale)
@@ -691,7 +693,7 @@ impl Segmenter {
                         *n = n.min(d);
                     }
                 }
-                let tol = s.base_tolerance_for(image.width.max(image.height)) / stepf;
+                let tol = s.base_tolerance_for(size) / stepf;
                 large
                     .filter(|c| nearest[c.label as usize] <= tol)
                     .min_by(|a, b| nearest[a.label as usize].total_cmp(&nearest[b.label as usize]))
@@ -735,13 +737,13 @@ impl Segmenter {
                     &mut points,
                     diff,
                     f64::from(threshold),
-                    s.max_half_width_for(image.width.max(image.height)),
+                    max_half_px,
                     (w, h),
                 );
                 base_choice = choice;
                 base_border = Some(border);
             }
-            BaseHint::Pixel { .. } => orient(&mut points, base, stepf),
+            BaseHint::Pixel { x, y, direction } => orient(&mut points, [*x, *y], *direction, stepf),
         }
         let fail = |status, detail: &str, component_px| Segmentation {
             base_choice,
@@ -751,7 +753,7 @@ impl Segmenter {
         let width_estimate = component_px as f64 / curve::length(&points);
         let tracing = trace::Tracing {
             sigma_px: s.smoothing_px,
-            max_half_px: s.max_half_width_for(image.width.max(image.height)),
+            max_half_px,
             threshold: f64::from(threshold),
             step_px: stepf,
             width_estimate_px: width_estimate,
@@ -844,16 +846,14 @@ fn evidence(
         .collect()
 }
 
-/// Base first: by the base's direction, or the tip being the end farther from the base.
-fn orient(points: &mut [Point], base: &BaseHint, step: f64) {
+/// Base first, for a base given at `base`: by its `direction`, or the tip being the end
+/// farther from it.
+fn orient(points: &mut [Point], base: Point, direction: Option<[f64; 2]>, step: f64) {
     let n = points.len();
-    let BaseHint::Pixel { x, y, direction } = base else {
-        return;
-    };
     if n < 2 {
         return;
     }
-    let Some(c) = curve::closest_point(points, [*x, *y]) else {
+    let Some(c) = curve::closest_point(points, base) else {
         return;
     };
     let reverse = match direction {
