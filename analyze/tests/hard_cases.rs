@@ -179,8 +179,11 @@ fn sweep(mode: Hard, count: usize, seed: u64) -> Vec<(HardCase, Segmentation)> {
         .map(|k| {
             let q = random_q(|| rng.uniform());
             let mut case = hard_case(mode, &cams[k % 2], &q, seed * 100 + k as u64);
-            let seg = Segmenter::new(case.background.take().unwrap(), SegmentSettings::default())
-                .unwrap();
+            let seg = match case.background.take() {
+                Some(bg) => Segmenter::new(bg, SegmentSettings::default()),
+                None => Segmenter::without_background(SegmentSettings::default()),
+            }
+            .unwrap();
             let s = seg.segment(case.frame.view(), &case.hint);
             (case, s)
         })
@@ -326,17 +329,8 @@ fn shadow_folds_beside_the_tube_do_not_pull_the_centerline() {
 #[test]
 fn without_a_background_or_a_base_the_entry_is_found_in_the_frame() {
     use ctr_analyze::BaseChoice;
-    let cams = [
-        camera(CameraView::Yz, 640, 360, 80, 21),
-        camera(CameraView::Xz, 640, 360, 80, 21),
-    ];
-    let seg = Segmenter::without_background(SegmentSettings::default()).unwrap();
-    let mut rng = ctr_rng::Rng::new(27, 0);
     let mut right = 0;
-    for k in 0..8 {
-        let q = random_q(|| rng.uniform());
-        let case = hard_case(Hard::BareFrame, &cams[k % 2], &q, 2700 + k as u64);
-        let s = seg.segment(case.frame.view(), &case.hint);
+    for (k, (case, s)) in sweep(Hard::BareFrame, 8, 27).iter().enumerate() {
         assert_eq!(
             s.status,
             SegmentStatus::LowConfidence,
@@ -345,7 +339,7 @@ fn without_a_background_or_a_base_the_entry_is_found_in_the_frame() {
         );
         assert_eq!(s.base_choice, BaseChoice::WidestEntry, "{k}");
         assert_eq!(s.base_border, Some(case.entry), "{k}");
-        let (line, tip) = case.errors(&s);
+        let (line, tip) = case.errors(s);
         if line <= 2.0 && tip <= 5.0 {
             right += 1;
         }
@@ -361,18 +355,8 @@ fn without_a_background_or_a_base_the_entry_is_found_in_the_frame() {
 #[test]
 fn without_a_background_the_frame_alone_is_traced_at_low_confidence() {
     use ctr_analyze::TracedBy;
-    let cams = [
-        camera(CameraView::Yz, 640, 360, 80, 21),
-        camera(CameraView::Xz, 640, 360, 80, 21),
-    ];
-    let seg = Segmenter::without_background(SegmentSettings::default()).unwrap();
-    assert!(seg.background().is_none());
-    let mut rng = ctr_rng::Rng::new(18, 0);
     let mut right = 0;
-    for k in 0..8 {
-        let q = random_q(|| rng.uniform());
-        let case = hard_case(Hard::NoBackground, &cams[k % 2], &q, 1800 + k as u64);
-        let s = seg.segment(case.frame.view(), &case.hint);
+    for (k, (case, s)) in sweep(Hard::NoBackground, 8, 18).iter().enumerate() {
         assert_eq!(
             s.status,
             SegmentStatus::LowConfidence,
@@ -385,13 +369,16 @@ fn without_a_background_the_frame_alone_is_traced_at_low_confidence() {
             "{k}: {}",
             s.confidence
         );
-        let (line, tip) = case.errors(&s);
+        let (line, tip) = case.errors(s);
         if line <= 2.0 && tip <= 5.0 {
             right += 1;
         }
     }
     assert!(right >= 2, "{right} of 8 right");
-    let case = hard_case(Hard::NoBackground, &cams[0], &Q, 3);
+    let seg = Segmenter::without_background(SegmentSettings::default()).unwrap();
+    assert!(seg.background().is_none());
+    let cam = camera(CameraView::Yz, 640, 360, 80, 21);
+    let case = hard_case(Hard::NoBackground, &cam, &Q, 3);
     let BaseHint::Pixel { x, y, .. } = case.hint else {
         panic!("the hard cases give the base");
     };
