@@ -169,12 +169,16 @@ pub struct TopicCounts {
     pub dropped: u64,
 }
 
-/// The `recording_stats` metadata record: `<topic>.messages`, `<topic>.dropped` and
-/// `dropped_total`.
+/// The `recording_stats` metadata record: `<topic>.messages`, `<topic>.dropped`,
+/// `dropped_total`, and `faults.<source>.<kind>` for what a device sent that was not data (a
+/// bad CRC, a timeout, a sample that does not decode), counted and never written.
 #[derive(Clone, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct RecordingStats {
     /// Counts per topic.
     pub per_topic: BTreeMap<String, TopicCounts>,
+    /// Faults by `<source>.<kind>` (`aurora.bad_crc`).
+    #[serde(default)]
+    pub faults: BTreeMap<String, u64>,
 }
 
 impl RecordingStats {
@@ -197,6 +201,9 @@ impl RecordingStats {
             out.insert(format!("{topic}.dropped"), c.dropped.to_string());
         }
         out.insert("dropped_total".into(), self.dropped_total().to_string());
+        for (key, n) in &self.faults {
+            out.insert(format!("faults.{key}"), n.to_string());
+        }
         out
     }
 
@@ -205,6 +212,16 @@ impl RecordingStats {
         let n = RECORDING_STATS;
         let mut stats = Self::default();
         for (key, value) in entries {
+            if let Some(fault) = key.strip_prefix("faults.") {
+                if !fault.contains('.') {
+                    return Err(bad(n, key, "expected faults.<source>.<kind>"));
+                }
+                let count: u64 = value
+                    .parse()
+                    .map_err(|e| bad(n, key, format!("{value:?}: {e}")))?;
+                stats.faults.insert(fault.to_owned(), count);
+                continue;
+            }
             let (topic, field) = match key.rsplit_once('.') {
                 Some((t, f @ ("messages" | "dropped"))) if !t.is_empty() => (t, f),
                 _ if key == "dropped_total" => continue,
@@ -287,10 +304,15 @@ mod tests {
                 dropped: 1,
             },
         );
+        s.faults.insert("aurora.bad_crc".into(), 3);
         let mut e = s.to_entries();
         assert_eq!(e["dropped_total"], "3");
         assert_eq!(e["/phantom/state.messages"], "1000");
+        assert_eq!(e["faults.aurora.bad_crc"], "3");
         assert_eq!(RecordingStats::from_entries(&e).unwrap(), s);
+        let mut bad_fault = e.clone();
+        bad_fault.insert("faults.aurora".into(), "1".into());
+        assert!(RecordingStats::from_entries(&bad_fault).is_err());
         e.insert("dropped_total".into(), "4".into());
         assert!(
             RecordingStats::from_entries(&e)

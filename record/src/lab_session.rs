@@ -5,6 +5,7 @@
 //! recording pipeline until `--duration` or SIGINT. The recorder owns `/session/event`, where
 //! devices report dropping out and returning.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -17,6 +18,8 @@ use crate::error::{RecordError, Result};
 use crate::lab::{LabConfig, SourceConfig};
 use crate::ndi::{NdiConfig, NdiSource, SerialPort};
 use crate::pipeline::{PipelineSettings, Recorder, RecordingReport, Snapshot};
+use crate::ros2::dds::{DiscoveryRange, domain_from_env};
+use crate::ros2::{DdsBus, Ros2Config, Ros2Source, Ros2Topic, Ros2Type};
 use crate::session::{check_output, duration_nanos, read_text};
 use crate::source::{ChannelSpec, Publisher, Source, StopSignal};
 
@@ -74,8 +77,9 @@ impl LabSession {
     /// # Errors
     ///
     /// A config that does not parse or check ([`RecordError::BadConfig`], naming the field),
-    /// a device that cannot be reached or started (`BadConfig` naming its `source[N]`), a
-    /// `ros2` source (not built yet), a bad `duration_s`, an existing `out` without `force`.
+    /// a device that cannot be reached or started or a DDS domain that cannot be joined
+    /// (`BadConfig` naming its `source[N]`), a bad `duration_s`, an existing `out` without
+    /// `force`.
     pub fn new(request: LabRequest) -> Result<Self> {
         let config_text = read_text(&request.config)?;
         let config = LabConfig::parse(&config_text, &request.config)?;
@@ -83,20 +87,6 @@ impl LabSession {
         let duration = duration_nanos(request.duration_s)?.map(Duration::from_nanos);
         check_output(&request.out, request.force)?;
         request.write.validate()?;
-        // What cannot be recorded is refused before any device is opened.
-        for (i, s) in config.sources.iter().enumerate() {
-            if let SourceConfig::Ros2(r) = s {
-                return Err(RecordError::BadConfig {
-                    file: config.path.clone(),
-                    field: format!("source[{}].kind", i + 1),
-                    reason: format!(
-                        "ros2 ({}): recording ROS 2 topics is not built yet; remove the \
-                         source to record the others",
-                        r.topic
-                    ),
-                });
-            }
-        }
         let mut sources: Vec<Box<dyn Source>> = Vec::new();
         for (i, s) in config.sources.iter().enumerate() {
             let SourceConfig::Ndi(n) = s else {
@@ -120,6 +110,9 @@ impl LabSession {
                 }
             })?;
             sources.push(Box::new(source));
+        }
+        for source in ros2_sources(&config)? {
+            sources.push(source);
         }
         Ok(Self {
             request,
@@ -181,11 +174,13 @@ impl LabSession {
                 SourceConfig::Ros2(_) => None,
             })
             .collect();
-        recorder.add_source(Box::new(StaticTf {
-            frames,
-            registration: self.config.registration,
-            stamp_nanos: start_nanos,
-        }))?;
+        if !frames.is_empty() {
+            recorder.add_source(Box::new(StaticTf {
+                frames,
+                registration: self.config.registration,
+                stamp_nanos: start_nanos,
+            }))?;
+        }
         for s in self.sources {
             recorder.add_source(s)?;
         }
@@ -202,6 +197,52 @@ impl LabSession {
         let started = std::time::Instant::now();
         recorder.run(stop, |snap| progress(snap, started.elapsed().as_secs_f64()))
     }
+}
+
+/// One source per DDS domain for the `ros2` sources of `config`, each joined to its domain.
+fn ros2_sources(config: &LabConfig) -> Result<Vec<Box<dyn Source>>> {
+    let bad = |i: usize, field: &str, reason: String| RecordError::BadConfig {
+        file: config.path.clone(),
+        field: format!("source[{}]{field}", i + 1),
+        reason,
+    };
+    // Topics by domain, with the index of the domain's first source (for errors).
+    let mut domains: BTreeMap<u16, (usize, Vec<Ros2Topic>)> = BTreeMap::new();
+    for (i, s) in config.sources.iter().enumerate() {
+        let SourceConfig::Ros2(r) = s else {
+            continue;
+        };
+        let domain = match r.domain_id {
+            Some(d) => u16::try_from(d).map_err(|_| bad(i, ".domain_id", format!("{d}")))?,
+            None => domain_from_env().map_err(|e| bad(i, ".domain_id", e))?,
+        };
+        let ty = Ros2Type::from_name(&r.type_name)
+            .ok_or_else(|| bad(i, ".type", format!("{:?} is not known", r.type_name)))?;
+        domains
+            .entry(domain)
+            .or_insert((i, Vec::new()))
+            .1
+            .push(Ros2Topic {
+                topic: r.topic.clone(),
+                ty,
+            });
+    }
+    let range = DiscoveryRange::from_env();
+    let several = domains.len() > 1;
+    let mut out: Vec<Box<dyn Source>> = Vec::new();
+    for (domain, (first, topics)) in domains {
+        let name = if several {
+            format!("ros2-domain{domain}")
+        } else {
+            "ros2".to_owned()
+        };
+        let bus = DdsBus::join(domain, range)
+            .map_err(|e| bad(first, "", format!("ros2 (domain {domain}): {e}")))?;
+        let source = Ros2Source::new(Ros2Config::new(&name, topics), bus)
+            .map_err(|e| bad(first, "", e.to_string()))?;
+        out.push(Box::new(source));
+    }
+    Ok(out)
 }
 
 /// `/tf_static` once: robot → each tracker's frame, from the registration.

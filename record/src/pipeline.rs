@@ -16,7 +16,7 @@ use ctr_formats::{ChannelId, RecordingStats, SessionWriter, WriteSettings};
 use crate::clock::Clock;
 use crate::error::{RecordError, Result};
 use crate::queue::{ChannelCounters, Doorbell, Encoded, Queue, bump};
-use crate::source::{ChannelSpec, EventSink, Publisher, Source, StopSignal};
+use crate::source::{ChannelSpec, EventSink, FaultCounts, Publisher, Source, StopSignal};
 
 /// Capacity of the recorder's own session-event queue (events are rare and small).
 const EVENT_QUEUE_BYTES: usize = 1 << 20;
@@ -97,6 +97,8 @@ pub struct Recorder {
     channels: Vec<(ChannelSpec, ChannelId)>,
     counters: Vec<Arc<ChannelCounters>>,
     sources: Vec<Registered>,
+    /// Each source's fault counts, by source name.
+    faults: Vec<(String, FaultCounts)>,
     /// `/session/event`, when the recorder owns it ([`Recorder::add_session_events`]).
     events: Option<EventSink>,
 }
@@ -128,6 +130,7 @@ impl Recorder {
             channels: Vec::new(),
             counters: Vec::new(),
             sources: Vec::new(),
+            faults: Vec::new(),
             events: None,
         })
     }
@@ -217,6 +220,9 @@ impl Recorder {
             source.overflow(),
             Arc::clone(&self.doorbell),
         ));
+        if let Some(f) = source.fault_counts() {
+            self.faults.push((name.clone(), f));
+        }
         let publisher = Publisher::new(
             name,
             local,
@@ -360,6 +366,11 @@ impl Recorder {
         let mut stats = RecordingStats::default();
         for ch in &snapshot.channels {
             stats.record(&ch.topic, ch.written, ch.dropped);
+        }
+        for (source, counts) in &self.faults {
+            for (kind, n) in counts.snapshot() {
+                stats.faults.insert(format!("{source}.{kind}"), n);
+            }
         }
         self.writer
             .write_metadata(ctr_formats::RECORDING_STATS, &stats.to_entries())?;

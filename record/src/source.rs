@@ -2,8 +2,9 @@
 //! through which a source hands its messages to the pipeline: it stamps the log time, encodes
 //! CDR on the source's own thread, and queues the bytes for the writer.
 
-use std::sync::Arc;
+use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
 
 use ctr_formats::events::EventKind;
 use ctr_formats::msgs::{Header, RosMessage, SessionEvent};
@@ -57,6 +58,37 @@ impl StopSignal {
     }
 }
 
+/// Faults a source counts by kind (a bad CRC, a timeout, a sample that does not decode): never
+/// written as data, shared with the recorder, which writes them into `recording_stats` as
+/// `faults.<source>.<kind>`.
+#[derive(Debug, Clone, Default)]
+pub struct FaultCounts(Arc<Mutex<BTreeMap<String, u64>>>);
+
+impl FaultCounts {
+    /// Counts `n` more faults of `kind`.
+    pub fn add(&self, kind: &str, n: u64) {
+        if n == 0 {
+            return;
+        }
+        let mut map = self.0.lock().unwrap_or_else(PoisonError::into_inner);
+        *map.entry(kind.to_owned()).or_default() += n;
+    }
+
+    /// The count of `kind` so far.
+    pub fn get(&self, kind: &str) -> u64 {
+        let map = self.0.lock().unwrap_or_else(PoisonError::into_inner);
+        map.get(kind).copied().unwrap_or(0)
+    }
+
+    /// Every kind counted so far.
+    pub fn snapshot(&self) -> BTreeMap<String, u64> {
+        self.0
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .clone()
+    }
+}
+
 /// A device that produces messages on its own thread.
 pub trait Source: Send {
     /// A short name for messages and counters, e.g. `bench` or `cam_yz`.
@@ -74,6 +106,11 @@ pub trait Source: Send {
     /// Queue capacity in bytes (default 64 MiB).
     fn queue_bytes(&self) -> usize {
         64 << 20
+    }
+
+    /// The faults it counts, if it counts any (written into `recording_stats`).
+    fn fault_counts(&self) -> Option<FaultCounts> {
+        None
     }
 
     /// Produce messages until the device has no more or `stop` is raised.

@@ -1,7 +1,7 @@
 //! Integration tests of the `ctr-record` library, in one test binary: the recording pipeline
 //! with synthetic sources (`pipeline`), `LAB.toml` (`lab`), the NDI tracker against a fake Aurora (`ndi`,
 //! `ndi_fake`), also behind a pseudo-terminal (`ndi_pty`) and as a
-//! recording source (`ndi_source`). The tests that run the `ctr-record` binary are in the
+//! recording source (`ndi_source`); the ROS 2 source over a scripted bus (`ros2_source`). The tests that run the `ctr-record` binary are in the
 //! workspace's `tests/` crate (`record`, `record_cli`); this test target is also what makes
 //! `cargo test --workspace` build that binary.
 #![allow(clippy::unwrap_used)] // Tests fail loudly on purpose.
@@ -12,3 +12,4 @@ mod ndi_fake;
 mod ndi_pty;
 mod ndi_source;
 mod pipeline;
+mod ros2_source;

@@ -89,7 +89,12 @@ fn record(
     });
     let report = rec.run(&stop, |_| {}).unwrap();
     watcher.join().unwrap();
-    let faults = *faults.lock().unwrap();
+    let faults = ctr_record::ndi::Faults {
+        bad_crc: faults.get("bad_crc"),
+        timeouts: faults.get("timeouts"),
+        garbage: faults.get("garbage"),
+        device_errors: faults.get("device_errors"),
+    };
     (
         dir,
         SessionReader::open(&path).unwrap(),

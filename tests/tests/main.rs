@@ -1,8 +1,8 @@
 //! End-to-end tests of the toolchain's binaries, in one test binary: every test that runs
 //! `ctr-record`, `ctr-replay` or `ctr-analyze` lives here. `record` (a simulated session in the
 //! reference readers, realtime recordings killed and interrupted), `record_cli` (subcommands,
-//! bad inputs) and `record_session` (a real session from `LAB.toml`, the NDI tracker a fake on
-//! a pseudo-terminal); `fk`, `paths`, `bag` and `replay_cli` for `ctr-replay`; `analyze_cli` (`segment`
+//! bad inputs), `record_session` (a real session from `LAB.toml`, the NDI tracker a fake on
+//! a pseudo-terminal) and `record_ros2` (ROS 2 topics from a Cyclone DDS peer); `fk`, `paths`, `bag` and `replay_cli` for `ctr-replay`; `analyze_cli` (`segment`
 //! and `calibrate`) and `report` for `ctr-analyze`; `python_readers` checks the reference-reader
 //! harness itself.
 //!
@@ -12,12 +12,17 @@
 #![allow(clippy::unwrap_used)] // Tests fail loudly on purpose.
 
 mod analyze_cli;
+// The fake NDI Aurora, shared with ctr-record's own tests.
 mod bag;
 mod fk;
+#[path = "../../record/tests/ndi_fake.rs"]
+#[allow(dead_code)]
+mod ndi_fake;
 mod paths;
 mod python_readers;
 mod record;
 mod record_cli;
+mod record_ros2;
 mod record_session;
 mod replay_cli;
 mod report;

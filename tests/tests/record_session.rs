@@ -10,11 +10,7 @@ use ctr_formats::SessionReader;
 use ctr_formats::msgs::{EmSample, PoseStamped, TfMessage};
 use ctr_tests::{run, scratch_dir, stderr};
 
-#[path = "../../record/tests/ndi_fake.rs"]
-#[allow(dead_code)]
-mod ndi_fake;
-
-use ndi_fake::{FakeAurora, serve_on_pty};
+use crate::ndi_fake::{FakeAurora, serve_on_pty};
 
 fn lab(port: &str, extra: &str) -> String {
     format!(
@@ -112,10 +108,14 @@ fn a_bad_config_or_an_unreachable_device_fails_before_any_file() {
         err.contains("source[1]") && err.contains("/dev/nonexistent-ttyUSB9"),
         "{err}"
     );
-    let ros2 = "[[source]]\nkind = \"ros2\"\ntopic = \"/phantom/state\"\ntype = \"omni_msgs/msg/OmniState\"\n";
+    let ros2 =
+        "[[source]]\nkind = \"ros2\"\ntopic = \"/chatter\"\ntype = \"std_msgs/msg/String\"\n";
     let (code, err) = session(&dir, &lab("/dev/null", ros2), &out);
     assert_ne!(code, 0);
-    assert!(err.contains("LAB.toml: source[2].kind: ros2"), "{err}");
+    assert!(
+        err.contains("LAB.toml: source[2].type") && err.contains("omni_msgs/msg/OmniState"),
+        "{err}"
+    );
     let (code, err) = session(&dir, &lab("/dev/null", "bogus = 1\n"), &out);
     assert_ne!(code, 0);
     assert!(err.contains("source[1].bogus: unknown key"), "{err}");

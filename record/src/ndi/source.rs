@@ -13,7 +13,6 @@
 //! when it answers, while the other sources keep recording.
 
 use std::io;
-use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use ctr_formats::events::EventKind;
@@ -22,7 +21,7 @@ use ctr_formats::msgs::{EmSample, Header, Point, Pose, PoseStamped, Quaternion};
 use super::tracker::{Faults, NdiError, Tracker, TrackerSettings, Transport};
 use super::tracking::{HandleState, TrackingFrame, port_status};
 use crate::error::{RecordError, Result};
-use crate::source::{ChannelSpec, Publisher, Source, StopSignal};
+use crate::source::{ChannelSpec, FaultCounts, Publisher, Source, StopSignal};
 
 /// A rigid transform `robot_from_em`: registered = rotation * tracker + translation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -140,12 +139,20 @@ impl DeviceClock {
     }
 }
 
+/// Adds the faults counted between `before` and `now` to `total`.
+fn add_faults(total: &FaultCounts, before: &Faults, now: &Faults) {
+    total.add("bad_crc", now.bad_crc - before.bad_crc);
+    total.add("timeouts", now.timeouts - before.timeouts);
+    total.add("garbage", now.garbage - before.garbage);
+    total.add("device_errors", now.device_errors - before.device_errors);
+}
+
 /// The NDI tracker as a source; `open` (re)opens its transport (the serial port).
 pub struct NdiSource<T: Transport, F: FnMut() -> io::Result<T> + Send> {
     config: NdiConfig,
     open: F,
     tracker: Option<Tracker<T>>,
-    faults: Arc<Mutex<Faults>>,
+    faults: FaultCounts,
 }
 
 impl<T: Transport, F: FnMut() -> io::Result<T> + Send> NdiSource<T, F> {
@@ -166,28 +173,26 @@ impl<T: Transport, F: FnMut() -> io::Result<T> + Send> NdiSource<T, F> {
         let tracker = Tracker::start(transport, config.tracker.clone())
             .map_err(|e| fail(format!("the tracker did not start: {e}")))?;
         check_tools(&config, tracker.handles()).map_err(fail)?;
+        let faults = FaultCounts::default();
+        add_faults(&faults, &Faults::default(), &tracker.faults());
         Ok(Self {
-            faults: Arc::new(Mutex::new(tracker.faults())),
+            faults,
             config,
             open,
             tracker: Some(tracker),
         })
     }
 
-    /// The faults counted over every connection (for the recording's statistics and tests).
-    pub fn fault_counter(&self) -> Arc<Mutex<Faults>> {
-        Arc::clone(&self.faults)
+    /// The faults counted over every connection (`bad_crc`, `timeouts`, `garbage`,
+    /// `device_errors`; shared with the recorder, which writes them into the file).
+    pub fn fault_counter(&self) -> FaultCounts {
+        self.faults.clone()
     }
 
     /// Adds the live tracker's faults to the total, from `before` (its count when last added).
     fn account(&self, tracker: &Tracker<T>, before: &mut Faults) {
         let now = tracker.faults();
-        if let Ok(mut total) = self.faults.lock() {
-            total.bad_crc += now.bad_crc - before.bad_crc;
-            total.timeouts += now.timeouts - before.timeouts;
-            total.garbage += now.garbage - before.garbage;
-            total.device_errors += now.device_errors - before.device_errors;
-        }
+        add_faults(&self.faults, before, &now);
         *before = now;
     }
 
@@ -339,6 +344,10 @@ impl<T: Transport, F: FnMut() -> io::Result<T> + Send> Source for NdiSource<T, F
                 ]
             })
             .collect()
+    }
+
+    fn fault_counts(&self) -> Option<FaultCounts> {
+        Some(self.faults.clone())
     }
 
     fn run(&mut self, out: &mut Publisher, stop: &StopSignal) -> Result<()> {

@@ -1,0 +1,179 @@
+"""An independent ROS 2 peer for the recorder's tests: Cyclone DDS (PyPI `cyclonedds`, ROS 2's
+default middleware on several distributions, written by other people) publishing what the
+Touch driver and a motor node publish, on loopback only (no multicast; discovery by unicast to
+127.0.0.1).
+
+    ros2_peer.py DOMAIN SECONDS [--best-effort]
+
+Waits (up to 20 s) until both writers have a matched reader, then publishes for SECONDS
+`omni_msgs/msg/OmniState` on /phantom/state at 1 kHz and `sensor_msgs/msg/JointState` on
+/ctr/joint_state at 100 Hz, message i carrying i in its fields (see `omni_state` and
+`joint_state`, which the Rust test mirrors), waits for every reader to acknowledge, and prints
+one JSON line: {"omni": N, "joint": M, "omni_stamps": [first, last], "matched_s": T}.
+Exit 3 when no reader matched in time.
+"""
+
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass
+
+LOOPBACK = (
+    "<CycloneDDS><Domain id='any'><General>"
+    "<Interfaces><NetworkInterface address='127.0.0.1'/></Interfaces>"
+    "<AllowMulticast>false</AllowMulticast></General>"
+    "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
+    "<Peers><Peer address='127.0.0.1'/></Peers></Discovery>"
+    "</Domain></CycloneDDS>"
+)
+os.environ["CYCLONEDDS_URI"] = LOOPBACK
+
+from cyclonedds.core import Policy, Qos  # noqa: E402
+from cyclonedds.domain import DomainParticipant  # noqa: E402
+from cyclonedds.idl import IdlStruct  # noqa: E402
+from cyclonedds.idl.types import float64, int32, sequence, uint32  # noqa: E402
+from cyclonedds.pub import DataWriter  # noqa: E402
+from cyclonedds.topic import Topic  # noqa: E402
+
+
+@dataclass
+class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: int32
+    nanosec: uint32
+
+
+@dataclass
+class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time
+    frame_id: str
+
+
+@dataclass
+class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
+    x: float64
+    y: float64
+    z: float64
+
+
+@dataclass
+class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
+    x: float64
+    y: float64
+    z: float64
+    w: float64
+
+
+@dataclass
+class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
+    position: Point
+    orientation: Quaternion
+
+
+@dataclass
+class Vector3(IdlStruct, typename="geometry_msgs::msg::dds_::Vector3_"):
+    x: float64
+    y: float64
+    z: float64
+
+
+@dataclass
+class OmniState(IdlStruct, typename="omni_msgs::msg::dds_::OmniState_"):
+    header: Header
+    locked: bool
+    close_gripper: bool
+    pose: Pose
+    current: Vector3
+    velocity: Vector3
+
+
+@dataclass
+class JointState(IdlStruct, typename="sensor_msgs::msg::dds_::JointState_"):
+    header: Header
+    name: sequence[str]
+    position: sequence[float64]
+    velocity: sequence[float64]
+    effort: sequence[float64]
+
+
+def stamp(ns):
+    return Time(ns // 1_000_000_000, ns % 1_000_000_000)
+
+
+def omni_state(i, ns):
+    """Stylus state i: a few millimetres of motion, i itself in current.x."""
+    return OmniState(
+        Header(stamp(ns), "stylus"),
+        i % 7 == 0,
+        i % 2 == 1,
+        Pose(Point(1e-6 * (i % 1000), -2e-6 * (i % 500), 0.05), Quaternion(0.0, 0.0, 0.0, 1.0)),
+        Vector3(float(i), 0.25, -0.5),
+        Vector3(0.001, 0.002, 0.003),
+    )
+
+
+def joint_state(i, ns):
+    """Measured joints i (m, rad), within tube set 1's limits; i itself in a1 (mrad)."""
+    return JointState(
+        Header(stamp(ns), ""),
+        ["l1", "l2", "l3", "a1", "a2", "a3"],
+        [0.045, 0.035, 0.025, 0.001 * i, 0.2, 0.3],
+        [],
+        [],
+    )
+
+
+def main():
+    domain, seconds = int(sys.argv[1]), float(sys.argv[2])
+    best_effort = "--best-effort" in sys.argv
+    reliability = (
+        Policy.Reliability.BestEffort
+        if best_effort
+        else Policy.Reliability.Reliable(max_blocking_time=1_000_000_000)
+    )
+    qos = Qos(reliability, Policy.History.KeepLast(1000))
+    dp = DomainParticipant(domain)
+    omni = DataWriter(dp, Topic(dp, "rt/phantom/state", OmniState), qos=qos)
+    joints = DataWriter(dp, Topic(dp, "rt/ctr/joint_state", JointState), qos=qos)
+    start = time.monotonic()
+    while not (omni.get_matched_subscriptions() and joints.get_matched_subscriptions()):
+        if time.monotonic() - start > 20:
+            print(json.dumps({"error": "no reader matched within 20 s"}), flush=True)
+            sys.exit(3)
+        time.sleep(0.01)
+    matched_s = time.monotonic() - start
+    n_omni = n_joint = 0
+    first = last = None
+    t0 = time.monotonic()
+    while True:
+        due = t0 + n_omni * 1e-3
+        if n_omni >= seconds * 1000:
+            break
+        now = time.monotonic()
+        if now < due:
+            time.sleep(due - now)
+        ns = time.time_ns()
+        omni.write(omni_state(n_omni, ns))
+        first = ns if first is None else first
+        last = ns
+        if n_omni % 10 == 0:
+            joints.write(joint_state(n_joint, ns))
+            n_joint += 1
+        n_omni += 1
+    omni.wait_for_acks(10_000_000_000)
+    joints.wait_for_acks(10_000_000_000)
+    print(
+        json.dumps(
+            {
+                "omni": n_omni,
+                "joint": n_joint,
+                "omni_stamps": [first, last],
+                "matched_s": matched_s,
+            }
+        ),
+        flush=True,
+    )
+
+
+if __name__ == "__main__":
+    main()
