@@ -126,8 +126,16 @@ pub enum FormatsError {
         /// Why.
         reason: String,
     },
-    /// `recover` was asked to overwrite its input.
-    #[error("recover: input and output are the same file {}", path.display())]
+    /// An input file that cannot be used as it is (damaged, a topic of another type).
+    #[error("{}: {reason}", file.display())]
+    BadInput {
+        /// The file.
+        file: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// A copy (`recover`, `add_events`) was asked to overwrite its input.
+    #[error("input and output are the same file {}", path.display())]
     SamePath {
         /// The file.
         path: PathBuf,

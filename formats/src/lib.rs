@@ -12,6 +12,7 @@
 //! - [`events`]: the session events and the phases they start;
 //! - [`projection`]: the pinhole projection of a camera calibration (robot frame to pixels);
 //! - [`mod@write`], [`read`], [`mod@recover`]: writing, reading and repairing session files;
+//! - [`mark`]: a copy of a session file with session events added afterwards;
 //! - [`metadata`]: the `session` and `recording_stats` metadata records;
 //! - [`scenario`]: the recorded bench scenario (the `session` record's TOML text) as a
 //!   lenient typed view, and the stylus-to-tip mapping;
@@ -44,6 +45,7 @@ pub mod cdr;
 pub mod dynamic;
 pub mod error;
 pub mod events;
+pub mod mark;
 pub mod metadata;
 pub mod msgs;
 pub mod projection;
@@ -58,6 +60,7 @@ pub mod write;
 pub use cdr::{decode, encode, encode_into};
 pub use error::{FormatsError, Result, error_chain};
 pub use events::{EventKind, Phase};
+pub use mark::{Mark, add_events, session_start_nanos};
 pub use metadata::{
     CLOCK_SIMULATED, CLOCK_WALL, RECORDING_STATS, RecordingStats, SESSION_METADATA,
     SessionMetadata, TopicCounts,

@@ -66,25 +66,19 @@ fn resolved(path: &Path) -> Option<PathBuf> {
     Some(parent.join(path.file_name()?))
 }
 
-/// Rewrites `input` into a complete file at `output` (which must be another file).
-pub fn recover(input: &Path, output: &Path, settings: &WriteSettings) -> Result<RecoverReport> {
-    settings.validate()?;
-    let input_resolved = input
-        .canonicalize()
-        .map_err(|e| FormatsError::io(input, e))?;
-    if resolved(output).is_some_and(|o| o == input_resolved) {
-        return Err(FormatsError::SamePath {
-            path: input.to_owned(),
-        });
-    }
-    let reader = SessionReader::open_with(input, ReadOptions { force_scan: true })?;
+/// A new file at `output` with `reader`'s profile, library, schemas, channels (same ids),
+/// metadata and attachments, ready for its messages.
+pub(crate) fn start_copy(
+    reader: &SessionReader,
+    output: &Path,
+    settings: &WriteSettings,
+) -> Result<mcap::Writer<BufWriter<File>>> {
     let layout = reader.layout();
     let context = output.display().to_string();
     let mcap_err = |what: &str| {
         let context = format!("{what} {context}");
         move |e| FormatsError::mcap(context, e)
     };
-
     let file = File::create(output).map_err(|e| FormatsError::io(output, e))?;
     let library = if layout.library.is_empty() {
         LIBRARY
@@ -129,6 +123,35 @@ pub fn recover(input: &Path, output: &Path, settings: &WriteSettings) -> Result<
         })
         .map_err(mcap_err("writing attachments to"))?;
     }
+
+    Ok(w)
+}
+
+/// Whether `output` names the same file as `input` (which exists).
+pub(crate) fn same_file(input: &Path, output: &Path) -> Result<bool> {
+    let input_resolved = input
+        .canonicalize()
+        .map_err(|e| FormatsError::io(input, e))?;
+    Ok(resolved(output).is_some_and(|o| o == input_resolved))
+}
+
+/// Rewrites `input` into a complete file at `output` (which must be another file).
+pub fn recover(input: &Path, output: &Path, settings: &WriteSettings) -> Result<RecoverReport> {
+    settings.validate()?;
+    if same_file(input, output)? {
+        return Err(FormatsError::SamePath {
+            path: input.to_owned(),
+        });
+    }
+    let reader = SessionReader::open_with(input, ReadOptions { force_scan: true })?;
+    let layout = reader.layout();
+    let context = output.display().to_string();
+    let mcap_err = |what: &str| {
+        let context = format!("{what} {context}");
+        move |e| FormatsError::mcap(context, e)
+    };
+
+    let mut w = start_copy(&reader, output, settings)?;
 
     let mut counts: BTreeMap<u16, u64> = BTreeMap::new();
     let mut orphans = 0u64;

@@ -212,14 +212,38 @@ fn every_message_of_a_reliable_cyclone_dds_peer_is_recorded_as_sent() {
     }
     let stats = reader.recording_stats().unwrap().unwrap();
     assert_eq!(stats.dropped_total(), 0);
-    assert_readers_decode_all(&out);
+
+    // The operator marks the phases afterwards, into a copy.
+    let marked = dir.join("marked.mcap");
+    let o = run(
+        "ctr-record",
+        &[
+            "mark",
+            out.to_str().unwrap(),
+            marked.to_str().unwrap(),
+            "--event",
+            "navigation_start",
+            "--at",
+            "3",
+            "--event",
+            "manipulation_start",
+            "--at",
+            "7",
+        ],
+        "",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let copy = SessionReader::open(&marked).unwrap();
+    assert_eq!(copy.info().message_count, reader.info().message_count + 2);
+    assert_readers_decode_all(&marked);
 
     // The replayer takes the stylus and the measured joints (no joint commands in a session
-    // without a controller); the report says the cameras are missing, and fakes none.
+    // without a controller) and the marked phases; the report says the cameras are missing,
+    // and fakes none.
     let rep = dir.join("replay");
     let args = [
         "bag",
-        out.to_str().unwrap(),
+        marked.to_str().unwrap(),
         "--out",
         rep.to_str().unwrap(),
         "--stylus-topic",
@@ -229,7 +253,11 @@ fn every_message_of_a_reliable_cyclone_dds_peer_is_recorded_as_sent() {
     ];
     let o = run("ctr-replay", &args, "");
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(rep.join("summary.json").exists());
+    let summary = std::fs::read_to_string(rep.join("summary.json")).unwrap();
+    assert!(
+        summary.contains("navigation") && summary.contains("manipulation"),
+        "{summary}"
+    );
     let report = dir.join("report");
     let o = run(
         "ctr-analyze",

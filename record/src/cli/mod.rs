@@ -1,6 +1,7 @@
 //! Command-line arguments of `ctr-record` and dispatch to one module per subcommand.
 
 mod info;
+mod mark;
 mod recover;
 mod session;
 mod sim;
@@ -23,13 +24,16 @@ enum Command {
     /// Record a session on the simulated phantom bench (robot model, controller, operator, EM
     /// tracker and two cameras).
     Sim(sim::SimCli),
-    /// Record a real phantom session from the lab's devices, as LAB.toml lists them (today
-    /// NDI trackers over their serial ports).
+    /// Record a real phantom session from the lab's devices, as LAB.toml lists them (NDI
+    /// trackers over their serial ports, ROS 2 topics over DDS).
     Session(session::SessionCli),
     /// Print a recording's topics, types, counts, rates and metadata.
     Info(info::InfoCli),
     /// Rewrite a truncated recording (after a crash) into a complete file.
     Recover(recover::RecoverCli),
+    /// Write a copy of a recording with phase events added (the operator's marks, made
+    /// afterwards); the input is never edited.
+    Mark(mark::MarkCli),
 }
 
 /// Run the chosen subcommand.
@@ -39,6 +43,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Session(a) => session::run(a),
         Command::Info(a) => info::run(a),
         Command::Recover(a) => recover::run(a),
+        Command::Mark(a) => mark::run(a),
     }
 }
 
