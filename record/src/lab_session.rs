@@ -199,25 +199,33 @@ impl LabSession {
     }
 }
 
-/// One source per DDS domain for the `ros2` sources of `config`, each joined to its domain.
-fn ros2_sources(config: &LabConfig) -> Result<Vec<Box<dyn Source>>> {
-    let bad = |i: usize, field: &str, reason: String| RecordError::BadConfig {
-        file: config.path.clone(),
-        field: format!("source[{}]{field}", i + 1),
-        reason,
-    };
-    // Topics by domain, with the index of the domain's first source (for errors).
+/// The `ros2` sources of `config` by DDS domain (`domain_id`, else `ROS_DOMAIN_ID`, else 0):
+/// each domain's topics and the index of its first source (for errors).
+///
+/// # Errors
+///
+/// A bad `domain_id` or `ROS_DOMAIN_ID`, a type that is not known (`BadConfig`, naming the
+/// source).
+pub(crate) fn ros2_domains(config: &LabConfig) -> Result<BTreeMap<u16, (usize, Vec<Ros2Topic>)>> {
     let mut domains: BTreeMap<u16, (usize, Vec<Ros2Topic>)> = BTreeMap::new();
     for (i, s) in config.sources.iter().enumerate() {
         let SourceConfig::Ros2(r) = s else {
             continue;
         };
         let domain = match r.domain_id {
-            Some(d) => u16::try_from(d).map_err(|_| bad(i, ".domain_id", format!("{d}")))?,
-            None => domain_from_env().map_err(|e| bad(i, ".domain_id", e))?,
+            Some(d) => {
+                u16::try_from(d).map_err(|_| bad_source(config, i, ".domain_id", format!("{d}")))?
+            }
+            None => domain_from_env().map_err(|e| bad_source(config, i, ".domain_id", e))?,
         };
-        let ty = Ros2Type::from_name(&r.type_name)
-            .ok_or_else(|| bad(i, ".type", format!("{:?} is not known", r.type_name)))?;
+        let ty = Ros2Type::from_name(&r.type_name).ok_or_else(|| {
+            bad_source(
+                config,
+                i,
+                ".type",
+                format!("{:?} is not known", r.type_name),
+            )
+        })?;
         domains
             .entry(domain)
             .or_insert((i, Vec::new()))
@@ -227,6 +235,21 @@ fn ros2_sources(config: &LabConfig) -> Result<Vec<Box<dyn Source>>> {
                 ty,
             });
     }
+    Ok(domains)
+}
+
+/// An error about `source[i + 1]` (and `field` in it) of `config`.
+fn bad_source(config: &LabConfig, i: usize, field: &str, reason: String) -> RecordError {
+    RecordError::BadConfig {
+        file: config.path.clone(),
+        field: format!("source[{}]{field}", i + 1),
+        reason,
+    }
+}
+
+/// One source per DDS domain for the `ros2` sources of `config`, each joined to its domain.
+fn ros2_sources(config: &LabConfig) -> Result<Vec<Box<dyn Source>>> {
+    let domains = ros2_domains(config)?;
     let range = DiscoveryRange::from_env();
     let several = domains.len() > 1;
     let mut out: Vec<Box<dyn Source>> = Vec::new();
@@ -237,9 +260,9 @@ fn ros2_sources(config: &LabConfig) -> Result<Vec<Box<dyn Source>>> {
             "ros2".to_owned()
         };
         let bus = DdsBus::join(domain, range)
-            .map_err(|e| bad(first, "", format!("ros2 (domain {domain}): {e}")))?;
+            .map_err(|e| bad_source(config, first, "", format!("ros2 (domain {domain}): {e}")))?;
         let source = Ros2Source::new(Ros2Config::new(&name, topics), bus)
-            .map_err(|e| bad(first, "", e.to_string()))?;
+            .map_err(|e| bad_source(config, first, "", e.to_string()))?;
         out.push(Box::new(source));
     }
     Ok(out)

@@ -24,6 +24,7 @@ pub mod lab;
 pub mod lab_session;
 pub mod ndi;
 pub mod pipeline;
+pub mod probe;
 pub mod queue;
 pub mod ros2;
 pub mod session;

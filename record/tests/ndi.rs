@@ -19,6 +19,7 @@ fn settings(reply: ReplyChoice) -> TrackerSettings {
         probe_timeout: Duration::from_millis(30),
         reset_timeout: Duration::from_millis(30),
         comm_settle: Duration::ZERO,
+        tool_info: false,
     }
 }
 
@@ -61,6 +62,34 @@ fn start_up_runs_the_documented_sequence() {
     stopped.unwrap();
     assert_eq!(fake.log.last().map(String::as_str), Some("TSTOP:"));
     assert!(!fake.tracking());
+}
+
+#[test]
+fn tool_information_is_asked_for_before_tracking_starts() {
+    let t = Tracker::start(
+        FakeAurora::new("AURORA Rev 009"),
+        TrackerSettings {
+            tool_info: true,
+            ..settings(ReplyChoice::Auto)
+        },
+    )
+    .unwrap();
+    let log = &t.transport().log;
+    let at = |c: &str| log.iter().position(|l| l == c).unwrap();
+    assert!(at("PHINF:0A0001") < at("TSTART:") && at("PHINF:0B0001") < at("TSTART:"));
+    let tools = t.tools();
+    assert_eq!(tools.len(), 2);
+    let tip = tools[0].as_ref().unwrap();
+    assert_eq!(
+        (tip.tool_type.as_str(), tip.manufacturer.as_str()),
+        ("0B010000", "NDI")
+    );
+    assert_eq!(tip.serial, "FA4E000A");
+    assert_eq!(tip.port_status, 0x31);
+    // Without the setting, no PHINF.
+    let t = start(FakeAurora::new("AURORA Rev 009"), ReplyChoice::Auto);
+    assert!(t.tools().is_empty());
+    assert!(!t.transport().log.iter().any(|l| l.starts_with("PHINF")));
 }
 
 #[test]

@@ -258,6 +258,29 @@ impl FakeAurora {
                 );
                 self.send_text(&text, false);
             }
+            // Tool information, basic block (option 0001): not available while tracking.
+            "PHINF" if self.tracking => self.error(0x0C),
+            "PHINF" => {
+                let Some(h) = handle(args) else {
+                    return self.error(0x07);
+                };
+                let Some(p) = self.ports.get(&h) else {
+                    return self.send_text("UNOCCUPIED", false);
+                };
+                let mut status = 0x01;
+                if p.initialized {
+                    status |= 0x10;
+                }
+                if p.enabled {
+                    status |= 0x20;
+                }
+                let reply = format!(
+                    "0B010000{:<12}001{:08X}{status:02X}",
+                    "NDI",
+                    0xFA4E_0000 + u32::from(h)
+                );
+                self.send_text(&reply, false);
+            }
             "TSTART" => {
                 self.tracking = true;
                 self.send_text("OKAY", false);

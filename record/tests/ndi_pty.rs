@@ -19,6 +19,7 @@ fn settings() -> TrackerSettings {
         probe_timeout: Duration::from_millis(500),
         reset_timeout: Duration::from_millis(500),
         comm_settle: Duration::from_millis(10),
+        tool_info: false,
     }
 }
 

@@ -3,9 +3,10 @@ default middleware on several distributions, written by other people) publishing
 Touch driver and a motor node publish, on loopback only (no multicast; discovery by unicast to
 127.0.0.1).
 
-    ros2_peer.py DOMAIN SECONDS [--best-effort]
+    ros2_peer.py DOMAIN SECONDS [--best-effort] [--unmatched]
 
-Waits (up to 20 s) until both writers have a matched reader, then publishes for SECONDS
+Waits (up to 20 s; not with --unmatched) until both writers have a matched reader, then
+publishes for SECONDS
 `omni_msgs/msg/OmniState` on /phantom/state at 1 kHz and `sensor_msgs/msg/JointState` on
 /ctr/joint_state at 100 Hz, message i carrying i in its fields (see `omni_state` and
 `joint_state`, which the Rust test mirrors), waits for every reader to acknowledge, and prints
@@ -126,6 +127,7 @@ def joint_state(i, ns):
 def main():
     domain, seconds = int(sys.argv[1]), float(sys.argv[2])
     best_effort = "--best-effort" in sys.argv
+    unmatched = "--unmatched" in sys.argv
     reliability = (
         Policy.Reliability.BestEffort
         if best_effort
@@ -136,7 +138,9 @@ def main():
     omni = DataWriter(dp, Topic(dp, "rt/phantom/state", OmniState), qos=qos)
     joints = DataWriter(dp, Topic(dp, "rt/ctr/joint_state", JointState), qos=qos)
     start = time.monotonic()
-    while not (omni.get_matched_subscriptions() and joints.get_matched_subscriptions()):
+    while not unmatched and not (
+        omni.get_matched_subscriptions() and joints.get_matched_subscriptions()
+    ):
         if time.monotonic() - start > 20:
             print(json.dumps({"error": "no reader matched within 20 s"}), flush=True)
             sys.exit(3)
@@ -160,8 +164,9 @@ def main():
             joints.write(joint_state(n_joint, ns))
             n_joint += 1
         n_omni += 1
-    omni.wait_for_acks(10_000_000_000)
-    joints.wait_for_acks(10_000_000_000)
+    if not unmatched:
+        omni.wait_for_acks(10_000_000_000)
+        joints.wait_for_acks(10_000_000_000)
     print(
         json.dumps(
             {

@@ -134,15 +134,24 @@ fn python() -> std::path::PathBuf {
     reference_python().unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// Runs the Cyclone DDS peer on `domain` for `seconds`; its JSON summary.
-fn run_peer(domain: u32, seconds: u32, extra: &[&str]) -> Value {
-    let out = Command::new(python())
+/// The Cyclone DDS peer on `domain` for `seconds`, started.
+fn spawn_peer(domain: u32, seconds: u32, extra: &[&str]) -> Child {
+    Command::new(python())
         .arg(py_dir().join("ros2_peer.py"))
         .args([domain.to_string(), seconds.to_string()])
         .args(extra)
         .env_remove("PYTHONPATH")
         .env("PYTHONDONTWRITEBYTECODE", "1")
-        .output()
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Runs the Cyclone DDS peer on `domain` for `seconds`; its JSON summary.
+fn run_peer(domain: u32, seconds: u32, extra: &[&str]) -> Value {
+    let out = spawn_peer(domain, seconds, extra)
+        .wait_with_output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
@@ -306,4 +315,82 @@ fn a_best_effort_peer_is_matched_with_a_best_effort_reader() {
             .any(|e| e.msg.event == "device_lost" && e.msg.detail.contains("/phantom/state")),
         "{events:?}"
     );
+}
+
+/// `ctr-record probe --config`: the tracker's firmware and port handles with their tools, the
+/// ROS 2 topics the peer publishes; exit 0. A tracker that is not there and a topic nobody
+/// publishes: exit 1, each named.
+#[test]
+fn probe_asks_each_configured_source_once() {
+    let _cpu = ctr_tests::shared_cpu();
+    let dir = scratch_dir("record_ros2_probe");
+    python();
+    let (port, fake, stop, server) = serve_on_pty(FakeAurora::new("AURORA Rev 009"));
+    let d = domain(2);
+    let config = dir.join("LAB.toml");
+    std::fs::write(&config, lab(d, Some(&port))).unwrap();
+    let mut peer = spawn_peer(d, 8, &["--unmatched"]);
+    let probe = |config: &Path| {
+        Command::new(binary("ctr-record"))
+            .args(["probe", "--config", config.to_str().unwrap(), "--wait", "6"])
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .output()
+            .unwrap()
+    };
+    let o = probe(&config);
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let _ = peer.kill();
+    let _ = peer.wait();
+    stop.store(true, Ordering::SeqCst);
+    server.join().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{text}\n{}", stderr(&o));
+    assert!(text.contains("firmware: AURORA Rev 009"), "{text}");
+    assert!(
+        text.contains("port handle 0A (tool \"tip\"): type 0B010000, NDI rev 001, serial FA4E000A"),
+        "{text}"
+    );
+    assert!(text.contains("port handle 0B (tool \"base\")"), "{text}");
+    assert!(
+        text.contains("/phantom/state  omni_msgs/msg/OmniState  1 publisher(s), 1 reliable"),
+        "{text}"
+    );
+    assert!(
+        text.contains("/ctr/joint_state (sensor_msgs/msg/JointState): published"),
+        "{text}"
+    );
+    assert!(text.contains("2 of 2 source(s) answered"), "{text}");
+    // The tracker was stopped again after the one frame.
+    assert_eq!(
+        fake.lock().unwrap().log.last().map(String::as_str),
+        Some("TSTOP:")
+    );
+
+    // Nothing there: each source named, exit 1.
+    std::fs::write(
+        &config,
+        lab(domain(3), Some(Path::new("/dev/nonexistent-ttyUSB9"))),
+    )
+    .unwrap();
+    let o = Command::new(binary("ctr-record"))
+        .args([
+            "probe",
+            "--config",
+            config.to_str().unwrap(),
+            "--wait",
+            "0.5",
+        ])
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert_eq!(o.status.code(), Some(1), "{text}");
+    assert!(
+        text.contains("/dev/nonexistent-ttyUSB9): NOT READY"),
+        "{text}"
+    );
+    assert!(
+        text.contains("/phantom/state (omni_msgs/msg/OmniState): not seen"),
+        "{text}"
+    );
+    assert!(text.contains("0 of 2 source(s) answered"), "{text}");
 }

@@ -2,6 +2,7 @@
 
 mod info;
 mod mark;
+mod probe;
 mod recover;
 mod session;
 mod sim;
@@ -27,6 +28,9 @@ enum Command {
     /// Record a real phantom session from the lab's devices, as LAB.toml lists them (NDI
     /// trackers over their serial ports, ROS 2 topics over DDS).
     Session(session::SessionCli),
+    /// Check the lab's devices before a session: the serial ports, and each source of a
+    /// LAB.toml asked once (NDI firmware and port handles, the ROS 2 topics seen).
+    Probe(probe::ProbeCli),
     /// Print a recording's topics, types, counts, rates and metadata.
     Info(info::InfoCli),
     /// Rewrite a truncated recording (after a crash) into a complete file.
@@ -41,6 +45,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Sim(a) => sim::run(a),
         Command::Session(a) => session::run(a),
+        Command::Probe(a) => probe::run(a),
         Command::Info(a) => info::run(a),
         Command::Recover(a) => recover::run(a),
         Command::Mark(a) => mark::run(a),

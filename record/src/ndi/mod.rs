@@ -15,6 +15,7 @@ pub mod tracker;
 pub mod tracking;
 
 pub use command::{Baud, Command};
+pub use reply::ToolInfo;
 pub use serial::SerialPort;
 pub use source::{NdiConfig, NdiSource, Registration};
 pub use tracker::{Faults, NdiError, ReplyChoice, ReplyMode, Tracker, TrackerSettings, Transport};

@@ -241,6 +241,37 @@ pub fn parse_phsr(text: &str) -> Result<Vec<(u8, u16)>, ReplyError> {
         .collect()
 }
 
+/// A port handle's tool, from the basic block (reply option 0x0001) of `PHINF`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ToolInfo {
+    /// Tool type: main type (2 hex: 01 reference, 02 probe, 0B catheter/6-DoF sensor, ...),
+    /// switches, LEDs, reserved, subtype (8 characters).
+    pub tool_type: String,
+    /// Manufacturer (`NDI`).
+    pub manufacturer: String,
+    /// Tool revision (3 characters).
+    pub revision: String,
+    /// Serial number (8 hex digits).
+    pub serial: String,
+    /// Port status (as `PHSR`: 0x01 occupied, 0x10 initialized, 0x20 enabled).
+    pub port_status: u8,
+}
+
+/// A `PHINF:hh0001` reply: the tool, or `None` for `UNOCCUPIED`.
+pub fn parse_phinf(text: &str) -> Result<Option<ToolInfo>, ReplyError> {
+    if text.starts_with("UNOCCUPIED") {
+        return Ok(None);
+    }
+    let f = |at, len| field("PHINF", text, at, len).map(|s| s.trim().to_owned());
+    Ok(Some(ToolInfo {
+        tool_type: f(0, 8)?,
+        manufacturer: f(8, 12)?,
+        revision: f(20, 3)?,
+        serial: f(23, 8)?,
+        port_status: hex("PHINF", field("PHINF", text, 31, 2)?)?,
+    }))
+}
+
 /// The `Freeze Tag:` of a `VER:0` reply, trimmed (e.g. `AURORA Rev 008`).
 pub fn freeze_tag(ver: &str) -> Option<&str> {
     ver.lines()
@@ -283,5 +314,22 @@ mod tests {
         let ver = "Aurora Control Firmware\nNDI S/N: D4-04652\nFreeze Tag: AURORA Rev 008\n";
         assert_eq!(freeze_tag(ver), Some("AURORA Rev 008"));
         assert_eq!(freeze_tag("nothing"), None);
+    }
+
+    #[test]
+    fn phinf_basic_block() {
+        // The layout of NDI's portHandleInfo (offsets 0, 8, 20, 23, 31).
+        let t = parse_phinf("0B010000NDI         0013A1B2C3D31")
+            .unwrap()
+            .unwrap();
+        assert_eq!(t.tool_type, "0B010000");
+        assert_eq!(t.manufacturer, "NDI");
+        assert_eq!(
+            (t.revision.as_str(), t.serial.as_str()),
+            ("001", "3A1B2C3D")
+        );
+        assert_eq!(t.port_status, 0x31);
+        assert_eq!(parse_phinf("UNOCCUPIED").unwrap(), None);
+        assert!(parse_phinf("0B010000NDI").is_err());
     }
 }

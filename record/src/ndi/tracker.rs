@@ -11,7 +11,10 @@ use std::io;
 use std::time::{Duration, Instant};
 
 use super::command::{Baud, Command, HandleQuery, TRACKING_REPLY_OPTION};
-use super::reply::{Answer, Frame, ReplyBuffer, ReplyError, error_meaning, freeze_tag, parse_phsr};
+use super::reply::{
+    Answer, Frame, ReplyBuffer, ReplyError, ToolInfo, error_meaning, freeze_tag, parse_phinf,
+    parse_phsr,
+};
 use super::tracking::{TrackingFrame, parse_bx, parse_tx};
 
 /// The bytes between this crate and a tracker.
@@ -66,6 +69,9 @@ pub struct TrackerSettings {
     pub reset_timeout: Duration,
     /// The pause after `COMM`'s `OKAY` before the host switches (ndicapi: 100 ms).
     pub comm_settle: Duration,
+    /// Ask each enabled handle for its tool (`PHINF`, before `TSTART`: not available while
+    /// tracking); `ctr-record probe` shows them.
+    pub tool_info: bool,
 }
 
 impl Default for TrackerSettings {
@@ -77,6 +83,7 @@ impl Default for TrackerSettings {
             probe_timeout: Duration::from_millis(500),
             reset_timeout: Duration::from_secs(7),
             comm_settle: Duration::from_millis(100),
+            tool_info: false,
         }
     }
 }
@@ -153,6 +160,7 @@ pub struct Tracker<T: Transport> {
     buffer: ReplyBuffer,
     faults: Faults,
     handles: Vec<u8>,
+    tools: Vec<Option<ToolInfo>>,
     firmware: String,
     mode: ReplyMode,
     tracking: bool,
@@ -171,6 +179,7 @@ impl<T: Transport> Tracker<T> {
             buffer: ReplyBuffer::new(),
             faults: Faults::default(),
             handles: Vec::new(),
+            tools: Vec::new(),
             firmware: String::new(),
             mode: ReplyMode::Binary,
             tracking: false,
@@ -191,6 +200,13 @@ impl<T: Transport> Tracker<T> {
             },
         };
         t.firmware = ver;
+        if t.settings.tool_info {
+            for h in t.handles.clone() {
+                let text = t.data(&Command::Phinf(h))?;
+                let info = parse_phinf(&text).map_err(|error| t.bad("PHINF", error))?;
+                t.tools.push(info);
+            }
+        }
         t.okay(&Command::Tstart)?;
         t.tracking = true;
         Ok(t)
@@ -270,6 +286,12 @@ impl<T: Transport> Tracker<T> {
     /// The enabled port handles, ascending (the order the configured tool names follow).
     pub fn handles(&self) -> &[u8] {
         &self.handles
+    }
+
+    /// Each enabled handle's tool (`PHINF`), in [`Tracker::handles`] order; empty unless
+    /// [`TrackerSettings::tool_info`] asked for them.
+    pub fn tools(&self) -> &[Option<ToolInfo>] {
+        &self.tools
     }
 
     /// The `VER:0` reply.
