@@ -10,7 +10,10 @@ use std::path::{Path, PathBuf};
 
 use toml::{Table, Value};
 
+use ctr_formats::events::EventKind;
+
 use crate::error::{RecordError, Result};
+use crate::marks::{Button, DEFAULT_KEYS, DEFAULT_SEQUENCE};
 use crate::ndi::source::Registration;
 use crate::ndi::{Baud, ReplyChoice};
 
@@ -34,6 +37,30 @@ pub struct SessionInfo {
     pub target: String,
     /// `1`, `2` or a tube-set TOML path (relative to the config file).
     pub tube_set: String,
+    /// Stylus-to-tip scale in x-y the teleoperation used (the replayer's default).
+    pub stylus_scale_xy: f64,
+    /// The same in z.
+    pub stylus_scale_z: f64,
+}
+
+/// `[marks]`: how the operator marks the phases while recording.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MarksConfig {
+    /// Keys of the recording terminal and the events they write (default
+    /// [`crate::marks::DEFAULT_KEYS`]).
+    pub keys: Vec<(char, EventKind)>,
+    /// A stylus button: its `OmniButtonEvent` topic, which button, and the events its presses
+    /// write in turn.
+    pub button: Option<(String, Button, Vec<EventKind>)>,
+}
+
+impl Default for MarksConfig {
+    fn default() -> Self {
+        Self {
+            keys: DEFAULT_KEYS.to_vec(),
+            button: None,
+        }
+    }
 }
 
 /// An NDI tracker (`kind = "ndi"`).
@@ -84,6 +111,8 @@ pub struct LabConfig {
     pub sources: Vec<SourceConfig>,
     /// `[registration]`: `robot_from_em` (identity if absent).
     pub registration: Registration,
+    /// `[marks]`: phase marks from keys and a stylus button.
+    pub marks: MarksConfig,
 }
 
 /// Reads one table's fields, naming each by its path; unknown keys are errors.
@@ -238,6 +267,11 @@ impl LabConfig {
             Some(_) => return Err(top.bad("registration", "must be a table")),
             None => Registration::default(),
         };
+        let marks = match top.get("marks") {
+            Some(Value::Table(t)) => marks(path, t, &sources)?,
+            Some(_) => return Err(top.bad("marks", "must be a table")),
+            None => MarksConfig::default(),
+        };
         top.finish()?;
         check_unique(path, &sources)?;
         Ok(Self {
@@ -245,6 +279,7 @@ impl LabConfig {
             session,
             sources,
             registration,
+            marks,
         })
     }
 }
@@ -256,9 +291,108 @@ fn session_info(path: &Path, t: &Table) -> Result<SessionInfo> {
         phantom: f.required("phantom")?,
         target: f.required("target")?,
         tube_set: f.string("tube_set")?.unwrap_or_else(|| "1".into()),
+        stylus_scale_xy: scale(&mut f, "stylus_scale_xy")?,
+        stylus_scale_z: scale(&mut f, "stylus_scale_z")?,
     };
     f.finish()?;
     Ok(info)
+}
+
+fn scale(f: &mut Fields<'_>, key: &'static str) -> Result<f64> {
+    match f.number(key)? {
+        None => Ok(1.0),
+        Some(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Some(v) => Err(f.bad(key, format!("{v}: must be positive"))),
+    }
+}
+
+/// A session event a mark may write (not the devices' own).
+fn mark_event(f: &Fields<'_>, key: &str, name: &str) -> Result<EventKind> {
+    EventKind::from_name(name)
+        .filter(|k| !matches!(k, EventKind::DeviceLost | EventKind::DeviceBack))
+        .ok_or_else(|| {
+            let known: Vec<&str> = EventKind::ALL
+                .iter()
+                .filter(|k| !matches!(k, EventKind::DeviceLost | EventKind::DeviceBack))
+                .map(|k| k.name())
+                .collect();
+            f.bad(
+                key,
+                format!(
+                    "{name:?} is not a session event; known: {}",
+                    known.join(", ")
+                ),
+            )
+        })
+}
+
+fn marks(path: &Path, t: &Table, sources: &[SourceConfig]) -> Result<MarksConfig> {
+    let mut f = Fields::new(path, "marks", t);
+    let mut out = MarksConfig::default();
+    match f.get("keys") {
+        None => {}
+        Some(Value::Table(keys)) => {
+            out.keys.clear();
+            for (k, v) in keys {
+                let field = format!("keys.{k}");
+                let mut chars = k.chars();
+                let c = match (chars.next(), chars.next()) {
+                    (Some(c), None) if c.is_ascii_lowercase() || c.is_ascii_digit() => c,
+                    _ => return Err(f.bad(&field, "a key is one lowercase letter or digit")),
+                };
+                let Value::String(name) = v else {
+                    return Err(f.bad(&field, "must be an event name"));
+                };
+                out.keys.push((c, mark_event(&f, &field, name)?));
+            }
+        }
+        Some(_) => return Err(f.bad("keys", "must be a table of key = \"event\"")),
+    }
+    let topic = f.string("button_topic")?;
+    let button = match f.string("button")?.as_deref() {
+        None | Some("grey") => Button::Grey,
+        Some("white") => Button::White,
+        Some(other) => return Err(f.bad("button", format!("{other:?}: grey or white"))),
+    };
+    let sequence = match f.get("sequence") {
+        None => DEFAULT_SEQUENCE.to_vec(),
+        Some(Value::Array(a)) if !a.is_empty() => a
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let field = format!("sequence[{}]", i + 1);
+                match v {
+                    Value::String(name) => mark_event(&f, &field, name),
+                    _ => Err(f.bad(&field, "must be an event name")),
+                }
+            })
+            .collect::<Result<Vec<_>>>()?,
+        Some(_) => return Err(f.bad("sequence", "must be a non-empty array of event names")),
+    };
+    match topic {
+        Some(topic) => {
+            let listed = sources.iter().any(|s| {
+                matches!(s, SourceConfig::Ros2(r) if r.topic == topic
+                    && r.type_name == "omni_msgs/msg/OmniButtonEvent")
+            });
+            if !listed {
+                return Err(f.bad(
+                    "button_topic",
+                    format!(
+                        "{topic}: not a ros2 source of type omni_msgs/msg/OmniButtonEvent in \
+                         this file"
+                    ),
+                ));
+            }
+            out.button = Some((topic, button, sequence));
+        }
+        None if t.contains_key("button") || t.contains_key("sequence") => {
+            return Err(f.bad("button_topic", "is missing: which topic has the button"));
+        }
+        None => {}
+    }
+    f.finish()?;
+    Ok(out)
 }
 
 fn source(path: &Path, index: usize, t: &Table) -> Result<SourceConfig> {

@@ -16,6 +16,7 @@ use ctr_robot::TubeSet;
 use crate::clock::{Clock, system_now_nanos};
 use crate::error::{RecordError, Result};
 use crate::lab::{LabConfig, SourceConfig};
+use crate::marks::{ButtonMarks, KeyboardMarks, MarkLog};
 use crate::ndi::{NdiConfig, NdiSource, SerialPort};
 use crate::pipeline::{PipelineSettings, Recorder, RecordingReport, Snapshot};
 use crate::ros2::dds::{DiscoveryRange, domain_from_env};
@@ -36,6 +37,8 @@ pub struct LabRequest {
     pub write: WriteSettings,
     /// Replace an existing output file.
     pub force: bool,
+    /// Take phase marks from the terminal's keys (standard input), as `[marks] keys` says.
+    pub keyboard: bool,
 }
 
 /// A checked session with its devices started, ready to record.
@@ -46,6 +49,7 @@ pub struct LabSession {
     tube_set: TubeSet,
     duration: Option<Duration>,
     sources: Vec<Box<dyn Source>>,
+    marks: MarkLog,
 }
 
 impl std::fmt::Debug for LabSession {
@@ -111,8 +115,15 @@ impl LabSession {
             })?;
             sources.push(Box::new(source));
         }
-        for source in ros2_sources(&config)? {
+        let marks = MarkLog::default();
+        for source in ros2_sources(&config, &marks)? {
             sources.push(source);
+        }
+        if request.keyboard {
+            sources.push(Box::new(KeyboardMarks::new(
+                config.marks.keys.clone(),
+                marks.clone(),
+            )));
         }
         Ok(Self {
             request,
@@ -121,7 +132,20 @@ impl LabSession {
             tube_set,
             duration,
             sources,
+            marks,
         })
+    }
+
+    /// The keys and what they mark, for the status line (`None` without keyboard marks).
+    pub fn keys_legend(&self) -> Option<String> {
+        self.request
+            .keyboard
+            .then(|| crate::marks::legend(&self.config.marks.keys))
+    }
+
+    /// The marks made so far (keys and stylus button), for the status line.
+    pub fn mark_log(&self) -> MarkLog {
+        self.marks.clone()
     }
 
     fn metadata(&self, start_nanos: u64) -> SessionMetadata {
@@ -136,6 +160,8 @@ impl LabSession {
             software_version: format!("ctr-record {}", env!("CARGO_PKG_VERSION")),
             start_time_nanos: start_nanos,
             scenario: String::new(),
+            stylus_scale_xy: s.stylus_scale_xy,
+            stylus_scale_z: s.stylus_scale_z,
             ..SessionMetadata::default()
         }
     }
@@ -247,8 +273,9 @@ fn bad_source(config: &LabConfig, i: usize, field: &str, reason: String) -> Reco
     }
 }
 
-/// One source per DDS domain for the `ros2` sources of `config`, each joined to its domain.
-fn ros2_sources(config: &LabConfig) -> Result<Vec<Box<dyn Source>>> {
+/// One source per DDS domain for the `ros2` sources of `config`, each joined to its domain;
+/// the one with the marking button notes its marks in `marks`.
+fn ros2_sources(config: &LabConfig, marks: &MarkLog) -> Result<Vec<Box<dyn Source>>> {
     let domains = ros2_domains(config)?;
     let range = DiscoveryRange::from_env();
     let several = domains.len() > 1;
@@ -261,8 +288,19 @@ fn ros2_sources(config: &LabConfig) -> Result<Vec<Box<dyn Source>>> {
         };
         let bus = DdsBus::join(domain, range)
             .map_err(|e| bad_source(config, first, "", format!("ros2 (domain {domain}): {e}")))?;
-        let source = Ros2Source::new(Ros2Config::new(&name, topics), bus)
-            .map_err(|e| bad_source(config, first, "", e.to_string()))?;
+        let mut ros2 = Ros2Config::new(&name, topics);
+        if let Some((topic, button, sequence)) = &config.marks.button {
+            if ros2.topics.iter().any(|t| t.topic == *topic) {
+                ros2.button_marks = Some(ButtonMarks {
+                    topic: topic.clone(),
+                    button: *button,
+                    sequence: sequence.clone(),
+                    log: marks.clone(),
+                });
+            }
+        }
+        let source =
+            Ros2Source::new(ros2, bus).map_err(|e| bad_source(config, first, "", e.to_string()))?;
         out.push(Box::new(source));
     }
     Ok(out)

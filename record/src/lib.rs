@@ -22,6 +22,7 @@ pub mod clock;
 pub mod error;
 pub mod lab;
 pub mod lab_session;
+pub mod marks;
 pub mod ndi;
 pub mod pipeline;
 pub mod probe;

@@ -77,10 +77,17 @@ impl StatusDisplay {
 
     /// Show `snapshot`, with `header` (e.g. the session time reached) at the start.
     pub fn update(&mut self, snapshot: &Snapshot, header: &str) {
+        self.update_with(snapshot, header, &[]);
+    }
+
+    /// [`StatusDisplay::update`] with `footer` lines under the table (on a terminal only:
+    /// the keys that mark phases, the last mark).
+    pub fn update_with(&mut self, snapshot: &Snapshot, header: &str, footer: &[String]) {
         if self.quiet {
             return;
         }
-        let lines = Self::table(snapshot, self.previous.as_ref(), header);
+        let mut lines = Self::table(snapshot, self.previous.as_ref(), header);
+        lines.extend(footer.iter().cloned());
         let mut err = std::io::stderr().lock();
         if self.tty {
             if self.drawn_lines > 0 {

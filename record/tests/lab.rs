@@ -3,7 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
+use ctr_formats::events::EventKind;
 use ctr_record::lab::{LabConfig, SourceConfig};
+use ctr_record::marks::Button;
 use ctr_record::ndi::{Baud, ReplyChoice};
 
 fn example() -> PathBuf {
@@ -33,6 +35,45 @@ fn the_example_parses_to_what_it_says() {
         ("/phantom/state", "omni_msgs/msg/OmniState", None)
     );
     assert_eq!(c.registration.rotation_xyzw, [0.0, 0.0, 0.0, 1.0]);
+    assert_eq!(
+        (c.session.stylus_scale_xy, c.session.stylus_scale_z),
+        (0.2, 1.0)
+    );
+    assert_eq!(c.marks.keys.len(), 5);
+    assert!(c.marks.keys.contains(&('n', EventKind::NavigationStart)));
+    let (topic, button, sequence) = c.marks.button.clone().unwrap();
+    assert_eq!((topic.as_str(), button), ("/phantom/button", Button::White));
+    assert_eq!(sequence[2], EventKind::NavigationStart);
+}
+
+#[test]
+fn marks_default_to_one_key_per_phase_and_are_checked() {
+    let c = LabConfig::parse(BASE, Path::new("LAB.toml")).unwrap();
+    assert_eq!(c.marks.keys, ctr_record::marks::DEFAULT_KEYS.to_vec());
+    assert_eq!(c.marks.button, None);
+    assert_eq!(c.session.stylus_scale_xy, 1.0);
+    let with = |marks: &str| format!("{BASE}\n[marks]\n{marks}\n");
+    let e = error(&with("keys = { n = \"navigation\" }"));
+    assert!(
+        e.contains("marks.keys.n") && e.contains("navigation_start"),
+        "{e}"
+    );
+    let e = error(&with("keys = { nn = \"navigation_start\" }"));
+    assert!(e.contains("marks.keys.nn"), "{e}");
+    let e = error(&with("keys = { n = \"device_lost\" }"));
+    assert!(e.contains("not a session event"), "{e}");
+    // The button's topic must be an OmniButtonEvent source of the file.
+    let e = error(&with("button_topic = \"/phantom/state\""));
+    assert!(
+        e.contains("marks.button_topic") && e.contains("OmniButtonEvent"),
+        "{e}"
+    );
+    let e = error(&with("button = \"grey\""));
+    assert!(e.contains("marks.button_topic: is missing"), "{e}");
+    let e = error(&with("sequence = [\"navigation_start\", 3]"));
+    assert!(e.contains("marks.sequence[2]"), "{e}");
+    let e = error(&BASE.replace("target = \"T\"", "target = \"T\"\nstylus_scale_xy = 0"));
+    assert!(e.contains("session.stylus_scale_xy"), "{e}");
 }
 
 const BASE: &str = r#"

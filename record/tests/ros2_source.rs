@@ -11,7 +11,9 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use ctr_formats::SessionReader;
+use ctr_formats::events::EventKind;
 use ctr_formats::msgs::{Header, OmniButtonEvent, PointStamped, SessionEvent, Time};
+use ctr_record::marks::{Button, ButtonMarks, MarkLog};
 use ctr_record::ros2::qos::Offered;
 use ctr_record::ros2::{
     Bus, Offer, ReaderQos, Received, Ros2Config, Ros2Source, Ros2Topic, Ros2Type,
@@ -297,4 +299,107 @@ fn a_source_needs_topics_each_once() {
     };
     let e = Ros2Source::new(Ros2Config::new("ros2", vec![t.clone(), t]), bus).unwrap_err();
     assert!(e.to_string().contains("/a configured twice"), "{e}");
+}
+
+#[test]
+fn presses_of_the_marking_button_write_the_next_phase() {
+    let press = |grey: i32, t: u64| Received {
+        cdr: ctr_formats::encode(&OmniButtonEvent {
+            grey_button: grey,
+            white_button: 0,
+        })
+        .unwrap(),
+        source_time_nanos: Some(t),
+    };
+    let mut script = Script::default();
+    script.steps.push_back((
+        Some(vec![offer(BUTTON_TOPIC, BUTTON_TYPE, true, "w1")]),
+        vec![],
+    ));
+    for _ in 0..20 {
+        script.steps.push_back((None, vec![]));
+    }
+    let samples = [
+        (1, 10),
+        (1, 11),
+        (0, 12),
+        (1, 13),
+        (0, 14),
+        (1, 15),
+        (0, 16),
+    ];
+    script.steps.push_back((
+        None,
+        samples
+            .iter()
+            .map(|&(g, t)| (BUTTON_TOPIC.to_owned(), press(g, t)))
+            .collect(),
+    ));
+    for _ in 0..20 {
+        script.steps.push_back((None, vec![]));
+    }
+    let shared = Arc::new(Mutex::new(script));
+    let log = MarkLog::default();
+    let mut config = Ros2Config::new(
+        "ros2",
+        vec![Ros2Topic {
+            topic: "/phantom/button".into(),
+            ty: Ros2Type::OmniButtonEvent,
+        }],
+    );
+    config.rescan = Duration::from_millis(2);
+    config.button_marks = Some(ButtonMarks {
+        topic: "/phantom/button".into(),
+        button: Button::Grey,
+        sequence: vec![EventKind::NavigationStart, EventKind::ManipulationStart],
+        log: log.clone(),
+    });
+    let source = Ros2Source::new(config, ScriptedBus(Arc::clone(&shared))).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("b.mcap");
+    let mut rec = Recorder::create(&path, PipelineSettings::default(), Clock::wall()).unwrap();
+    rec.add_session_events().unwrap();
+    rec.add_source(Box::new(source)).unwrap();
+    let stop = StopSignal::new();
+    let (s, watched) = (stop.clone(), Arc::clone(&shared));
+    let watcher = std::thread::spawn(move || {
+        while !watched.lock().unwrap().done {
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        s.stop();
+    });
+    rec.run(&stop, |_| {}).unwrap();
+    watcher.join().unwrap();
+    let reader = SessionReader::open(&path).unwrap();
+    // Every button sample is recorded; three presses, two events in the sequence.
+    assert_eq!(
+        reader
+            .decoded::<OmniButtonEvent>("/phantom/button")
+            .unwrap()
+            .len(),
+        7
+    );
+    let events = reader.decoded::<SessionEvent>("/session/event").unwrap();
+    let got: Vec<(&str, u64)> = events
+        .iter()
+        .map(|e| (e.msg.event.as_str(), e.publish_time_nanos))
+        .collect();
+    assert_eq!(got, [("navigation_start", 10), ("manipulation_start", 13)]);
+    assert_eq!(events[0].msg.detail, "ros2: grey button");
+    assert_eq!(log.marks().len(), 2);
+    // A button topic that is not among the source's button topics is refused.
+    let mut bad = Ros2Config::new(
+        "ros2",
+        vec![Ros2Topic {
+            topic: "/tip".into(),
+            ty: Ros2Type::PointStamped,
+        }],
+    );
+    bad.button_marks = Some(ButtonMarks {
+        topic: "/tip".into(),
+        button: Button::Grey,
+        sequence: vec![EventKind::SessionEnd],
+        log,
+    });
+    assert!(Ros2Source::new(bad, ScriptedBus(Arc::default())).is_err());
 }

@@ -121,3 +121,72 @@ fn a_bad_config_or_an_unreachable_device_fails_before_any_file() {
     assert!(err.contains("source[1].bogus: unknown key"), "{err}");
     assert!(!out.exists());
 }
+
+/// A terminal for the recorder's standard input: the test types on the master side.
+fn terminal() -> (std::os::fd::OwnedFd, std::fs::File) {
+    use rustix::pty::{OpenptFlags, grantpt, openpt, ptsname, unlockpt};
+    let master = openpt(OpenptFlags::RDWR | OpenptFlags::NOCTTY).unwrap();
+    grantpt(&master).unwrap();
+    unlockpt(&master).unwrap();
+    let path = ptsname(&master, Vec::new()).unwrap().into_string().unwrap();
+    let slave = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(path)
+        .unwrap();
+    (master, slave)
+}
+
+#[test]
+fn keys_typed_on_the_recording_terminal_mark_the_phases() {
+    let _cpu = ctr_tests::shared_cpu();
+    let dir = scratch_dir("record_session_keys");
+    let (port, _fake, stop, server) = serve_on_pty(FakeAurora::new("AURORA Rev 009"));
+    let config = dir.join("LAB.toml");
+    std::fs::write(&config, lab(port.to_str().unwrap(), "")).unwrap();
+    let out = dir.join("keys.mcap");
+    let (master, slave) = terminal();
+    let check = slave.try_clone().unwrap();
+    let child = std::process::Command::new(ctr_tests::binary("ctr-record"))
+        .args(["session", "--config", config.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .args(["--duration", "4", "-q"])
+        .stdin(slave)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Once the session runs (the terminal in non-canonical mode), a key each, and one that
+    // marks nothing.
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    for key in [b"n", b"x", b"M"] {
+        rustix::io::write(&master, key).unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(300));
+    }
+    let o = child.wait_with_output().unwrap();
+    stop.store(true, Ordering::SeqCst);
+    server.join().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let reader = SessionReader::open(&out).unwrap();
+    let events = reader
+        .decoded::<ctr_formats::msgs::SessionEvent>("/session/event")
+        .unwrap();
+    let got: Vec<(&str, &str)> = events
+        .iter()
+        .map(|e| (e.msg.event.as_str(), e.msg.detail.as_str()))
+        .collect();
+    assert_eq!(
+        got,
+        [
+            ("navigation_start", "keyboard: key n"),
+            ("manipulation_start", "keyboard: key m")
+        ]
+    );
+    assert!(events[0].log_time_nanos < events[1].log_time_nanos);
+    // The terminal is left as it was found.
+    let t = rustix::termios::tcgetattr(&check).unwrap();
+    assert!(
+        t.local_modes
+            .contains(rustix::termios::LocalModes::ICANON | rustix::termios::LocalModes::ECHO)
+    );
+}

@@ -1,5 +1,6 @@
 //! `ctr-record session`: record a real phantom session from the lab's `LAB.toml`.
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -31,6 +32,12 @@ pub struct SessionCli {
     /// No live status on stderr (the summary is still printed).
     #[arg(long, short)]
     quiet: bool,
+    /// Do not take phase marks from the terminal's keys ([marks] keys in LAB.toml; by
+    /// default one key per phase: c calibration_start, h calibration_end, n
+    /// navigation_start, m manipulation_start, e session_end, ...). Keys are read only when
+    /// standard input is a terminal.
+    #[arg(long)]
+    no_keys: bool,
 }
 
 /// A library error as the user gave it.
@@ -56,6 +63,7 @@ pub fn run(a: SessionCli) -> anyhow::Result<ExitCode> {
             ..WriteSettings::default()
         },
         force: a.force,
+        keyboard: !a.no_keys && std::io::stdin().is_terminal(),
     };
     // Devices are started here, before the file exists.
     let session = LabSession::new(request).map_err(with_flag)?;
@@ -65,9 +73,30 @@ pub fn run(a: SessionCli) -> anyhow::Result<ExitCode> {
     let until = a
         .duration
         .map_or("Ctrl-C to stop".to_owned(), |d| format!("of {d:.1} s"));
+    let legend = session.keys_legend();
+    let log = session.mark_log();
+    let mut shown = 0;
     let report = session
         .run(&stop, |snap, t| {
-            display.update(snap, &format!("recorded {t:6.1} s {until}"))
+            let marks = log.marks();
+            let mut footer = Vec::new();
+            if let Some(l) = &legend {
+                footer.push(format!("marks: {l}"));
+            }
+            if let Some((kind, how)) = marks.last() {
+                footer.push(format!(
+                    "last mark: {} ({how}), {} so far",
+                    kind.name(),
+                    marks.len()
+                ));
+            }
+            if !std::io::stderr().is_terminal() && !a.quiet {
+                for (kind, how) in &marks[shown..] {
+                    eprintln!("mark at {t:.1} s: {} ({how})", kind.name());
+                }
+            }
+            shown = marks.len();
+            display.update_with(snap, &format!("recorded {t:6.1} s {until}"), &footer)
         })
         .with_context(|| format!("recording {}", a.out.display()))?;
     // A session always ends by its duration or Ctrl-C: nothing to call early.

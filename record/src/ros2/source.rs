@@ -17,6 +17,7 @@ use super::dds::{Bus, Offer, Received};
 use super::qos::ReaderQos;
 use super::types::{Ros2Type, dds_topic_name};
 use crate::error::{RecordError, Result};
+use crate::marks::{Button, ButtonMarks, ButtonState};
 use crate::source::{ChannelSpec, FaultCounts, Publisher, Source, StopSignal};
 
 /// One topic to record.
@@ -29,7 +30,7 @@ pub struct Ros2Topic {
 }
 
 /// A ROS 2 source's settings.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Ros2Config {
     /// The source's name (in events and faults), e.g. `ros2` or `ros2-domain7`.
     pub name: String,
@@ -39,6 +40,8 @@ pub struct Ros2Config {
     pub rescan: Duration,
     /// The longest wait for samples before looking again.
     pub wait: Duration,
+    /// A stylus button among the topics that marks the session's phases.
+    pub button_marks: Option<ButtonMarks>,
 }
 
 impl Ros2Config {
@@ -49,6 +52,7 @@ impl Ros2Config {
             topics,
             rescan: Duration::from_millis(200),
             wait: Duration::from_millis(50),
+            button_marks: None,
         }
     }
 }
@@ -73,6 +77,8 @@ pub struct Ros2Source<B: Bus> {
     bus: B,
     topics: Vec<TopicState>,
     faults: FaultCounts,
+    /// The marking button and the topic index it is on.
+    button: Option<(usize, ButtonState)>,
 }
 
 impl<B: Bus> std::fmt::Debug for Ros2Source<B> {
@@ -88,7 +94,8 @@ impl<B: Bus> Ros2Source<B> {
     ///
     /// # Errors
     ///
-    /// No topics, or one topic twice.
+    /// No topics, one topic twice, a marking button on a topic that is not one of them as an
+    /// `OmniButtonEvent`.
     pub fn new(config: Ros2Config, bus: B) -> Result<Self> {
         let fail = |reason: String| RecordError::Source {
             source_name: config.name.clone(),
@@ -116,11 +123,29 @@ impl<B: Bus> Ros2Source<B> {
                 counted: BTreeSet::new(),
             })
             .collect();
+        let button = match &config.button_marks {
+            None => None,
+            Some(b) => {
+                let index = config
+                    .topics
+                    .iter()
+                    .position(|t| t.topic == b.topic && t.ty == Ros2Type::OmniButtonEvent)
+                    .ok_or_else(|| {
+                        fail(format!(
+                            "the marking button's topic {} is not one of the source's \
+                             omni_msgs/msg/OmniButtonEvent topics",
+                            b.topic
+                        ))
+                    })?;
+                Some((index, ButtonState::new(b.clone())))
+            }
+        };
         Ok(Self {
             config,
             bus,
             topics,
             faults: FaultCounts::default(),
+            button,
         })
     }
 
@@ -186,16 +211,36 @@ impl<B: Bus> Ros2Source<B> {
         Ok(())
     }
 
-    /// Writes one sample of topic `index` (or counts it as malformed).
-    fn record(&self, out: &mut Publisher, index: usize, sample: Received) -> Result<()> {
-        match self.topics[index].spec.ty.check(&sample.cdr) {
-            Ok(stamp) => {
-                let publish = stamp
-                    .or(sample.source_time_nanos)
-                    .unwrap_or_else(|| out.clock().log_time(0));
-                out.publish_encoded(index, publish, sample.cdr)?;
+    /// Writes one sample of topic `index` (or counts it as malformed), and the phase it marks
+    /// if it is a press of the marking button.
+    fn record(&mut self, out: &mut Publisher, index: usize, sample: Received) -> Result<()> {
+        let stamp = match self.topics[index].spec.ty.check(&sample.cdr) {
+            Ok(stamp) => stamp,
+            Err(_) => {
+                self.faults.add("malformed", 1);
+                return Ok(());
             }
-            Err(_) => self.faults.add("malformed", 1),
+        };
+        let publish = stamp
+            .or(sample.source_time_nanos)
+            .unwrap_or_else(|| out.clock().log_time(0));
+        let mark = match &mut self.button {
+            Some((i, state)) if *i == index => {
+                ctr_formats::decode::<ctr_formats::msgs::OmniButtonEvent>(&sample.cdr)
+                    .ok()
+                    .and_then(|b| state.press(b.grey_button, b.white_button))
+                    .map(|kind| (kind, state.marks.button, state.marks.log.clone()))
+            }
+            _ => None,
+        };
+        out.publish_encoded(index, publish, sample.cdr)?;
+        if let Some((kind, button, log)) = mark {
+            let how = match button {
+                Button::Grey => "grey button",
+                Button::White => "white button",
+            };
+            out.session_event(publish, kind, how)?;
+            log.push(kind, how);
         }
         Ok(())
     }
