@@ -143,13 +143,26 @@ impl KeyboardMarks {
     }
 }
 
+/// Whether standard input is a terminal this process may read keys from: a terminal that is
+/// not its controlling one, or whose foreground process group it is in (a recorder started in
+/// the background with `&` would be stopped by the kernel as soon as it read or set its
+/// controlling terminal).
+pub fn stdin_is_interactive() -> bool {
+    let stdin = std::io::stdin();
+    stdin.is_terminal()
+        && match rustix::termios::tcgetpgrp(stdin.as_fd()) {
+            Ok(fg) => fg == rustix::process::getpgrp(),
+            Err(_) => true,
+        }
+}
+
 /// Standard input's terminal mode, restored when dropped.
 struct RawStdin(Option<rustix::termios::Termios>);
 
 impl RawStdin {
     fn enter() -> Self {
         let stdin = std::io::stdin();
-        if !stdin.is_terminal() {
+        if !stdin_is_interactive() {
             return Self(None);
         }
         let fd = stdin.as_fd();

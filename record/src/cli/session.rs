@@ -35,7 +35,7 @@ pub struct SessionCli {
     /// Do not take phase marks from the terminal's keys ([marks] keys in LAB.toml; by
     /// default one key per phase: c calibration_start, h calibration_end, n
     /// navigation_start, m manipulation_start, e session_end, ...). Keys are read only when
-    /// standard input is a terminal.
+    /// standard input is a terminal and the recorder runs in its foreground.
     #[arg(long)]
     no_keys: bool,
 }
@@ -63,7 +63,7 @@ pub fn run(a: SessionCli) -> anyhow::Result<ExitCode> {
             ..WriteSettings::default()
         },
         force: a.force,
-        keyboard: !a.no_keys && std::io::stdin().is_terminal(),
+        keyboard: !a.no_keys && ctr_record::marks::stdin_is_interactive(),
     };
     // Devices are started here, before the file exists.
     let session = LabSession::new(request).map_err(with_flag)?;
