@@ -326,7 +326,14 @@ impl Recorder {
             if write_error.is_none() {
                 write_error = self.write_batch(&batch).err();
             }
+            // After a batch, let the next one gather for a moment: a 1 kHz source would
+            // otherwise wake the writer for every message (log times are stamped at the
+            // queue, so waiting here changes nothing in the file).
+            let wrote = !batch.is_empty();
             batch.clear();
+            if wrote && !all_done {
+                std::thread::sleep(WRITER_GATHER);
+            }
             if write_error.is_none() && last_chunk.elapsed() >= self.settings.chunk_interval {
                 match self.writer.end_chunk() {
                     Ok(()) => chunks += 1,
@@ -378,6 +385,9 @@ impl Recorder {
         Ok(self.path)
     }
 }
+
+/// How long the writer lets messages gather after writing a batch.
+const WRITER_GATHER: Duration = Duration::from_millis(5);
 
 /// A source's thread: its name and handle (or why it could not start).
 type SourceThread<'scope> = (

@@ -102,6 +102,8 @@ pub struct FakeAurora {
     pub reported: BTreeMap<(u8, u32), FakePose>,
     /// Frames (numbers) of every tracking reply sent intact.
     pub frames_sent: Vec<u32>,
+    /// When each frame's first intact reply was sent (wall clock, ns since 1970).
+    pub sent_at_nanos: BTreeMap<u32, u64>,
 }
 
 impl FakeAurora {
@@ -128,6 +130,7 @@ impl FakeAurora {
             log: Vec::new(),
             reported: BTreeMap::new(),
             frames_sent: Vec::new(),
+            sent_at_nanos: BTreeMap::new(),
         }
     }
 
@@ -322,6 +325,10 @@ impl FakeAurora {
             .collect();
         if !corrupt {
             self.frames_sent.push(f);
+            let now = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX));
+            self.sent_at_nanos.entry(f).or_insert(now);
             for (h, p, _) in &readings {
                 if let Some(p) = p {
                     self.reported.insert((*h, f), *p);

@@ -14,8 +14,8 @@ use rustdds::mio1;
 use rustdds::no_key::{Decode, DefaultDecoder, DeserializerAdapter};
 use rustdds::policy::{Durability, History, Reliability};
 use rustdds::{
-    DomainParticipant, DomainParticipantBuilder, QosPolicyBuilder, RepresentationIdentifier,
-    Subscriber, TopicKind,
+    DomainParticipant, DomainParticipantBuilder, QosPolicyBuilder, ReadCondition,
+    RepresentationIdentifier, Subscriber, TopicKind,
 };
 
 use super::qos::{Offered, ReaderQos};
@@ -176,6 +176,8 @@ pub struct DdsBus {
     participant: DomainParticipant,
     subscriber: Subscriber,
     readers: Vec<Reader>,
+    /// Samples taken from each reader but not yet handed out (taken in batches).
+    taken: Vec<std::collections::VecDeque<Received>>,
     poll: mio1::Poll,
     events: mio1::Events,
 }
@@ -214,6 +216,7 @@ impl DdsBus {
             participant,
             subscriber,
             readers: Vec::new(),
+            taken: Vec::new(),
             poll: mio1::Poll::new()?,
             events: mio1::Events::with_capacity(64),
         })
@@ -289,6 +292,7 @@ impl Bus for DdsBus {
             .registry()
             .register(&mut reader, mio1::Token(index), mio1::Interest::READABLE)?;
         self.readers.push(reader);
+        self.taken.push(std::collections::VecDeque::new());
         Ok(index)
     }
 
@@ -304,26 +308,35 @@ impl Bus for DdsBus {
     }
 
     fn take(&mut self, reader: usize) -> io::Result<Option<Received>> {
-        let Some(r) = self.readers.get_mut(reader) else {
+        let (Some(r), Some(taken)) = (self.readers.get_mut(reader), self.taken.get_mut(reader))
+        else {
             return Err(io::Error::other(format!("no reader {reader}")));
         };
-        let sample = r
-            .take_next_sample()
-            .map_err(|e| other("cannot take a sample", e))?;
-        Ok(sample.map(|s| {
-            let source_time_nanos = s.sample_info().source_timestamp().map(ticks_to_nanos);
-            let raw = s.into_value();
-            let mut cdr = Vec::with_capacity(raw.data.len() + 4);
-            cdr.extend_from_slice(&raw.representation);
-            cdr.extend_from_slice(&[0, 0]);
-            cdr.extend_from_slice(&raw.data);
-            Received {
-                cdr,
-                source_time_nanos,
-            }
-        }))
+        if taken.is_empty() {
+            // One call for all that is waiting: taking one sample at a time costs RustDDS a
+            // search of its cache per sample.
+            let samples = r
+                .take(TAKE_BATCH, ReadCondition::not_read())
+                .map_err(|e| other("cannot take samples", e))?;
+            taken.extend(samples.into_iter().map(|s| {
+                let source_time_nanos = s.sample_info().source_timestamp().map(ticks_to_nanos);
+                let raw = s.into_value();
+                let mut cdr = Vec::with_capacity(raw.data.len() + 4);
+                cdr.extend_from_slice(&raw.representation);
+                cdr.extend_from_slice(&[0, 0]);
+                cdr.extend_from_slice(&raw.data);
+                Received {
+                    cdr,
+                    source_time_nanos,
+                }
+            }));
+        }
+        Ok(taken.pop_front())
     }
 }
+
+/// Most samples taken from a reader at once.
+const TAKE_BATCH: usize = 256;
 
 #[cfg(test)]
 mod tests {
