@@ -2,7 +2,8 @@
 //! `ctr-record`, `ctr-replay` or `ctr-analyze` lives here. `record` (a simulated session in the
 //! reference readers, realtime recordings killed and interrupted), `record_cli` (subcommands,
 //! bad inputs), `record_session` (a real session from `LAB.toml`, the NDI tracker a fake on
-//! a pseudo-terminal) and `record_ros2` (ROS 2 topics from a Cyclone DDS peer); `fk`, `paths`, `bag` and `replay_cli` for `ctr-replay`; `analyze_cli` (`segment`
+//! a pseudo-terminal) `record_ros2` (ROS 2 topics from a Cyclone DDS peer, `probe`, `mark`), and `ndi_client`
+//! (the fake NDI tracker against PlusToolkit's ndicapi); `fk`, `paths`, `bag` and `replay_cli` for `ctr-replay`; `analyze_cli` (`segment`
 //! and `calibrate`) and `report` for `ctr-analyze`; `python_readers` checks the reference-reader
 //! harness itself.
 //!
@@ -15,6 +16,7 @@ mod analyze_cli;
 // The fake NDI Aurora, shared with ctr-record's own tests.
 mod bag;
 mod fk;
+mod ndi_client;
 #[path = "../../record/tests/ndi_fake.rs"]
 #[allow(dead_code)]
 mod ndi_fake;
