@@ -1,10 +1,11 @@
 //! End-to-end tests of the toolchain's binaries, in one test binary: every test that runs
 //! `ctr-record`, `ctr-replay` or `ctr-analyze` lives here. `record` (a simulated session in the
 //! reference readers, realtime recordings killed and interrupted), `record_cli` (subcommands,
-//! bad inputs), `record_session` (a real session from `LAB.toml`, the NDI tracker a fake on
-//! a pseudo-terminal) `record_ros2` (ROS 2 topics from a Cyclone DDS peer, `probe`, `mark`), and `ndi_client`
-//! (the fake NDI tracker against PlusToolkit's ndicapi); `fk`, `paths`, `bag` and `replay_cli` for `ctr-replay`; `analyze_cli` (`segment`
-//! and `calibrate`) and `report` for `ctr-analyze`; `python_readers` checks the reference-reader
+//! bad inputs), `record_session` (a real session from `LAB.toml`, the NDI tracker a fake on a
+//! pseudo-terminal, keys typed as marks), `record_ros2` (ROS 2 topics from a Cyclone DDS peer,
+//! `probe`, `mark`) and `ndi_client` (the fake NDI tracker against PlusToolkit's ndicapi);
+//! `fk`, `paths`, `bag` and `replay_cli` for `ctr-replay`; `analyze_cli` (`segment` and
+//! `calibrate`) and `report` for `ctr-analyze`; `python_readers` checks the reference-reader
 //! harness itself.
 //!
 //! The tests share this process and run concurrently: each holds a guard of
