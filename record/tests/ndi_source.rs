@@ -222,6 +222,10 @@ fn every_frame_is_written_once_with_its_status_and_registered_pose() {
             assert!(poses.iter().all(|p| p.msg.header.frame_id == "robot"));
         }
         assert_eq!((faults.bad_crc, faults.timeouts), (1, 1), "{reply:?}");
+        // And in the file, for whoever reads it later.
+        let stats = reader.recording_stats().unwrap().unwrap();
+        assert_eq!(stats.faults.get("aurora.bad_crc"), Some(&1), "{stats:?}");
+        assert_eq!(stats.faults.get("aurora.timeouts"), Some(&1), "{stats:?}");
     }
 }
 
