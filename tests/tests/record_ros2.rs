@@ -163,6 +163,16 @@ fn run_peer(domain: u32, seconds: u32, extra: &[&str]) -> Value {
     serde_json::from_str(text.trim()).unwrap_or_else(|e| panic!("{e}: {text}"))
 }
 
+/// Ends the session as an operator does, with Ctrl-C (SIGINT), and waits for it.
+fn interrupt(child: Child) {
+    let k = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    finish(child);
+}
+
 fn finish(child: Child) {
     let o = child.wait_with_output().unwrap();
     assert!(o.status.success(), "ctr-record: {}", stderr(&o));
@@ -175,9 +185,10 @@ fn every_message_of_a_reliable_cyclone_dds_peer_is_recorded_as_sent() {
     python();
     let (port, fake, stop, server) = serve_on_pty(FakeAurora::new("AURORA Rev 009"));
     let d = domain(0);
-    let (child, out) = start_session(&dir, &lab(d, Some(&port)), 16);
+    // Stopped with Ctrl-C once the peer has every message acknowledged (60 s at most).
+    let (child, out) = start_session(&dir, &lab(d, Some(&port)), 60);
     let peer = run_peer(d, 10, &[]);
-    finish(child);
+    interrupt(child);
     stop.store(true, Ordering::SeqCst);
     server.join().unwrap();
 

@@ -246,6 +246,28 @@ impl<B: Bus> Ros2Source<B> {
     }
 }
 
+impl<B: Bus> Ros2Source<B> {
+    /// Records every sample waiting in the readers.
+    fn take_all(&mut self, out: &mut Publisher) -> Result<()> {
+        for i in 0..self.topics.len() {
+            let Some((reader, _)) = self.topics[i].reader else {
+                continue;
+            };
+            loop {
+                let taken = self.bus.take(reader).map_err(|e| RecordError::Source {
+                    source_name: self.config.name.clone(),
+                    reason: format!("{}: {e}", self.topics[i].spec.topic),
+                })?;
+                match taken {
+                    Some(sample) => self.record(out, i, sample)?,
+                    None => break,
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 impl<B: Bus> Source for Ros2Source<B> {
     fn name(&self) -> &str {
         &self.config.name
@@ -281,22 +303,9 @@ impl<B: Bus> Source for Ros2Source<B> {
                 source_name: self.config.name.clone(),
                 reason: format!("the DDS participant failed: {e}"),
             })?;
-            for i in 0..self.topics.len() {
-                let Some((reader, _)) = self.topics[i].reader else {
-                    continue;
-                };
-                loop {
-                    let taken = self.bus.take(reader).map_err(|e| RecordError::Source {
-                        source_name: self.config.name.clone(),
-                        reason: format!("{}: {e}", self.topics[i].spec.topic),
-                    })?;
-                    match taken {
-                        Some(sample) => self.record(out, i, sample)?,
-                        None => break,
-                    }
-                }
-            }
+            self.take_all(out)?;
         }
-        Ok(())
+        // What arrived before the stop is recorded too.
+        self.take_all(out)
     }
 }
