@@ -91,9 +91,20 @@ pub struct Ros2SourceConfig {
     pub domain_id: Option<u32>,
 }
 
+/// A camera (`kind = "camera"`): MJPEG over HTTP.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CameraSourceConfig {
+    /// The camera's name: topics `/<name>/image/compressed`.
+    pub name: String,
+    /// The stream's `http://` URL.
+    pub url: String,
+}
+
 /// One `[[source]]`.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SourceConfig {
+    /// A camera streaming MJPEG over HTTP.
+    Camera(CameraSourceConfig),
     /// An NDI tracker over its serial port.
     Ndi(NdiSourceConfig),
     /// A ROS 2 topic over DDS.
@@ -477,8 +488,31 @@ fn source(path: &Path, index: usize, t: &Table) -> Result<SourceConfig> {
                 domain_id,
             })
         }
+        "camera" => {
+            let name = f.required("name")?;
+            if !topic_name(&name) {
+                return Err(f.bad("name", format!("{name:?}: letters, digits and _ only")));
+            }
+            for (key, what) in [
+                ("device", "V4L2 capture (device = ...)"),
+                ("width", "V4L2 format requests (width, height, fps)"),
+                ("height", "V4L2 format requests (width, height, fps)"),
+                ("fps", "V4L2 format requests (width, height, fps)"),
+                ("intrinsics", "reading camera_info YAML (intrinsics = ...)"),
+            ] {
+                if f.get(key).is_some() {
+                    return Err(f.bad(key, format!("{what} is not built yet; use url")));
+                }
+            }
+            let url = f.required("url")?;
+            crate::camera::HttpUrl::parse(&url).map_err(|e| f.bad("url", e))?;
+            SourceConfig::Camera(CameraSourceConfig { name, url })
+        }
         other => {
-            return Err(f.bad("kind", format!("{other:?} is not known; known: ndi, ros2")));
+            return Err(f.bad(
+                "kind",
+                format!("{other:?} is not known; known: ndi, ros2, camera"),
+            ));
         }
     };
     f.finish()?;
@@ -512,6 +546,7 @@ fn check_unique(path: &Path, sources: &[SourceConfig]) -> Result<()> {
         let (key, field) = match s {
             SourceConfig::Ndi(n) => (format!("ndi {}", n.name), "name"),
             SourceConfig::Ros2(r) => (format!("topic {}", r.topic), "topic"),
+            SourceConfig::Camera(c) => (format!("camera {}", c.name), "name"),
         };
         if !seen.insert(key.clone()) {
             return Err(bad(

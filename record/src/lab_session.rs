@@ -13,6 +13,7 @@ use ctr_formats::msgs::{Header, Quaternion, TfMessage, Transform, TransformStamp
 use ctr_formats::{SessionMetadata, WriteSettings, topics};
 use ctr_robot::TubeSet;
 
+use crate::camera::{CameraConfig, CameraSource, HttpUrl, MjpegStream};
 use crate::clock::{Clock, system_now_nanos};
 use crate::error::{RecordError, Result};
 use crate::lab::{LabConfig, SourceConfig};
@@ -23,6 +24,12 @@ use crate::ros2::dds::{DiscoveryRange, domain_from_env};
 use crate::ros2::{DdsBus, Ros2Config, Ros2Source, Ros2Topic, Ros2Type};
 use crate::session::{check_output, duration_nanos, read_text};
 use crate::source::{ChannelSpec, Publisher, Source, StopSignal};
+
+/// How long a camera may take to connect and between reads before a read returns.
+const CAMERA_TIMEOUT: Duration = Duration::from_millis(500);
+
+/// The largest camera frame accepted (a 4K JPEG at high quality is a few MB).
+const MAX_FRAME_BYTES: usize = 32 << 20;
 
 /// What a real session is asked to do (the options of `ctr-record session`).
 #[derive(Debug, Clone, Default)]
@@ -115,6 +122,23 @@ impl LabSession {
             })?;
             sources.push(Box::new(source));
         }
+        for (i, s) in config.sources.iter().enumerate() {
+            let SourceConfig::Camera(c) = s else {
+                continue;
+            };
+            let url = HttpUrl::parse(&c.url).map_err(|e| bad_source(&config, i, ".url", e))?;
+            let source = CameraSource::connect(CameraConfig::new(&c.name), move || {
+                MjpegStream::connect(&url, CAMERA_TIMEOUT, MAX_FRAME_BYTES)
+            })
+            .map_err(|e| {
+                let why = match e {
+                    RecordError::Source { reason, .. } => reason,
+                    other => other.to_string(),
+                };
+                bad_source(&config, i, "", format!("{} ({}): {why}", c.name, c.url))
+            })?;
+            sources.push(Box::new(source));
+        }
         let marks = MarkLog::default();
         for source in ros2_sources(&config, &marks)? {
             sources.push(source);
@@ -197,7 +221,7 @@ impl LabSession {
             .iter()
             .filter_map(|s| match s {
                 SourceConfig::Ndi(n) => Some(n.name.clone()),
-                SourceConfig::Ros2(_) => None,
+                SourceConfig::Ros2(_) | SourceConfig::Camera(_) => None,
             })
             .collect();
         if !frames.is_empty() {

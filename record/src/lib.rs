@@ -18,6 +18,7 @@
 //! # Ok::<(), ctr_record::RecordError>(())
 //! ```
 
+pub mod camera;
 pub mod clock;
 pub mod error;
 pub mod lab;

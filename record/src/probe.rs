@@ -97,11 +97,13 @@ pub fn probe(config: Option<&LabConfig>, wait: Duration) -> ProbeReport {
     match config {
         Some(config) => {
             for (i, s) in config.sources.iter().enumerate() {
-                if let crate::lab::SourceConfig::Ndi(n) = s {
-                    let mut v = probe_ndi(n);
-                    v.source = format!("source[{}] {}", i + 1, v.source);
-                    verdicts.push(v);
-                }
+                let mut v = match s {
+                    crate::lab::SourceConfig::Ndi(n) => probe_ndi(n),
+                    crate::lab::SourceConfig::Camera(c) => probe_camera(&c.name, &c.url, wait),
+                    crate::lab::SourceConfig::Ros2(_) => continue,
+                };
+                v.source = format!("source[{}] {}", i + 1, v.source);
+                verdicts.push(v);
             }
             match ros2_domains(config) {
                 Ok(domains) => {
@@ -128,6 +130,52 @@ pub fn probe(config: Option<&LabConfig>, wait: Duration) -> ProbeReport {
         serial_ports: serial_ports(),
         verdicts,
     }
+}
+
+/// Connects to an MJPEG camera and waits up to `wait` (at least 2 s) for a complete frame.
+pub fn probe_camera(name: &str, url: &str, wait: Duration) -> Verdict {
+    let source = format!("camera {name} ({url})");
+    let fail = |why: String| Verdict {
+        source: source.clone(),
+        ok: false,
+        lines: vec![why],
+    };
+    let url = match crate::camera::HttpUrl::parse(url) {
+        Ok(u) => u,
+        Err(e) => return fail(e),
+    };
+    let mut stream =
+        match crate::camera::MjpegStream::connect(&url, Duration::from_millis(500), 32 << 20) {
+            Ok(s) => s,
+            Err(e) => return fail(format!("cannot open the stream: {e}")),
+        };
+    let start = Instant::now();
+    let mut bad = 0;
+    while start.elapsed() < wait.max(Duration::from_secs(2)) {
+        match stream.next_part() {
+            Err(e) => return fail(format!("the stream broke: {e}")),
+            Ok(Some(Ok(part))) if part.is_complete_jpeg() => {
+                let size = crate::camera::multipart::jpeg_size(&part.body)
+                    .map_or("size unknown".to_owned(), |(w, h)| format!("{w}x{h}"));
+                return Verdict {
+                    source,
+                    ok: true,
+                    lines: vec![format!(
+                        "streaming MJPEG: a {size} frame of {} kB after {:.2} s ({bad} bad \
+                         part(s) before it)",
+                        part.body.len() / 1000,
+                        start.elapsed().as_secs_f64()
+                    )],
+                };
+            }
+            Ok(Some(_)) => bad += 1,
+            Ok(None) => {}
+        }
+    }
+    fail(format!(
+        "no complete frame within {:.1} s ({bad} bad part(s))",
+        start.elapsed().as_secs_f64()
+    ))
 }
 
 /// Opens the tracker's serial port and probes it.

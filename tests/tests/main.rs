@@ -2,7 +2,7 @@
 //! `ctr-record`, `ctr-replay` or `ctr-analyze` lives here. `record` (a simulated session in the
 //! reference readers, realtime recordings killed and interrupted), `record_cli` (subcommands,
 //! bad inputs), `record_session` (a real session from `LAB.toml`, the NDI tracker a fake on a
-//! pseudo-terminal, keys typed as marks), `record_ros2` (ROS 2 topics from a Cyclone DDS peer,
+//! pseudo-terminal, keys typed as marks), `record_camera` (an MJPEG camera), `record_ros2` (ROS 2 topics from a Cyclone DDS peer,
 //! `probe`, `mark`) and `ndi_client` (the fake NDI tracker against PlusToolkit's ndicapi);
 //! `fk`, `paths`, `bag` and `replay_cli` for `ctr-replay`; `analyze_cli` (`segment` and
 //! `calibrate`) and `report` for `ctr-analyze`; `python_readers` checks the reference-reader
@@ -24,6 +24,7 @@ mod ndi_fake;
 mod paths;
 mod python_readers;
 mod record;
+mod record_camera;
 mod record_cli;
 mod record_ros2;
 mod record_session;

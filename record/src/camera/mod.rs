@@ -1,0 +1,12 @@
+//! Cameras: MJPEG over HTTP (mjpg-streamer, ustreamer, IP cameras). Without I/O: the multipart
+//! stream and the JPEG check ([`multipart`]). Over TCP: the stream's `GET` ([`http`]). The
+//! recording source wraps it ([`source`]): each complete JPEG goes out byte for byte as a
+//! `CompressedImage`, never decoded.
+
+pub mod http;
+pub mod multipart;
+pub mod source;
+
+pub use http::{HttpUrl, MjpegStream};
+pub use multipart::{MultipartParser, Part, PartError};
+pub use source::{CameraConfig, CameraSource, FrameStream};

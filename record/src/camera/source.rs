@@ -1,0 +1,258 @@
+//! An MJPEG camera as a recording source: every complete JPEG part goes to
+//! `/<name>/image/compressed` byte for byte (`format = "jpeg"`, frame `<name>_optical`). Its
+//! `header.stamp` is the capture time the server gives (`X-Timestamp`, as mjpg-streamer and
+//! ustreamer send it; mapped once per connection onto the host clock), else the host's time
+//! when the part arrived; `log_time` is the host's. A part that is not a complete JPEG, or that
+//! is too large, is counted and skipped. A dropped connection, or no frame for a while, is a
+//! `device_lost` event; the source reconnects with back-off and writes `device_back`.
+
+use std::io;
+use std::time::{Duration, Instant};
+
+use ctr_formats::events::EventKind;
+use ctr_formats::msgs::{CompressedImage, Header};
+use ctr_formats::topics;
+
+use super::http::MjpegStream;
+use super::multipart::{Part, PartError};
+use crate::error::{RecordError, Result};
+use crate::source::{ChannelSpec, FaultCounts, Publisher, Source, StopSignal};
+
+/// A stream of multipart parts (the seam between the source and the network).
+pub trait FrameStream: Send {
+    /// The next part, or what was wrong; `Ok(None)` when nothing arrived for a moment.
+    ///
+    /// # Errors
+    ///
+    /// The stream is gone.
+    fn next_part(&mut self) -> io::Result<Option<std::result::Result<Part, PartError>>>;
+}
+
+impl FrameStream for MjpegStream {
+    fn next_part(&mut self) -> io::Result<Option<std::result::Result<Part, PartError>>> {
+        MjpegStream::next_part(self)
+    }
+}
+
+/// A camera source's settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CameraConfig {
+    /// The camera's name: topics `/<name>/...`.
+    pub name: String,
+    /// No frame for this long and the camera counts as lost.
+    pub lost_after: Duration,
+    /// First and longest wait between attempts to reconnect.
+    pub retry: (Duration, Duration),
+}
+
+impl CameraConfig {
+    /// Camera `name`: lost after 2 s without a frame, reconnected after 0.5 s, then up to
+    /// every 8 s.
+    pub fn new(name: &str) -> Self {
+        Self {
+            name: name.to_owned(),
+            lost_after: Duration::from_secs(2),
+            retry: (Duration::from_millis(500), Duration::from_secs(8)),
+        }
+    }
+}
+
+/// The camera as a source; `open` (re)connects its stream.
+pub struct CameraSource<S: FrameStream, F: FnMut() -> io::Result<S> + Send> {
+    config: CameraConfig,
+    open: F,
+    stream: Option<S>,
+    faults: FaultCounts,
+}
+
+impl<S: FrameStream, F: FnMut() -> io::Result<S> + Send> std::fmt::Debug for CameraSource<S, F> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CameraSource")
+            .field("config", &self.config)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Seconds in an `X-Timestamp` header (`1600000000.123456`) as nanoseconds.
+fn parse_timestamp(text: &str) -> Option<u64> {
+    let (secs, frac) = text.trim().split_once('.').unwrap_or((text.trim(), ""));
+    let secs: u64 = secs.parse().ok()?;
+    let digits: String = frac.chars().take(9).collect();
+    let nanos: u64 = if digits.is_empty() {
+        0
+    } else {
+        digits.parse::<u64>().ok()? * 10u64.pow(9 - u32::try_from(digits.len()).ok()?)
+    };
+    secs.checked_mul(1_000_000_000)?.checked_add(nanos)
+}
+
+/// Maps the server's capture times onto the host clock, anchored at the first frame.
+#[derive(Debug, Clone, Copy)]
+struct StampMap {
+    offset_nanos: i128,
+}
+
+impl StampMap {
+    fn stamp(map: &mut Option<Self>, device_nanos: u64, host_nanos: u64) -> u64 {
+        let m = map.get_or_insert(Self {
+            offset_nanos: i128::from(host_nanos) - i128::from(device_nanos),
+        });
+        u64::try_from((i128::from(device_nanos) + m.offset_nanos).max(0)).unwrap_or(host_nanos)
+    }
+}
+
+impl<S: FrameStream, F: FnMut() -> io::Result<S> + Send> CameraSource<S, F> {
+    /// Connects now, so an unreachable camera fails before the recording starts.
+    ///
+    /// # Errors
+    ///
+    /// The stream cannot be opened.
+    pub fn connect(config: CameraConfig, mut open: F) -> Result<Self> {
+        let stream = open().map_err(|e| RecordError::Source {
+            source_name: config.name.clone(),
+            reason: format!("cannot open the stream: {e}"),
+        })?;
+        Ok(Self {
+            config,
+            open,
+            stream: Some(stream),
+            faults: FaultCounts::default(),
+        })
+    }
+
+    /// The faults counted (`incomplete_jpeg`, `bad_part`, `too_large`).
+    pub fn fault_counter(&self) -> FaultCounts {
+        self.faults.clone()
+    }
+
+    /// Reconnects until the stream opens or `stop`; waits with back-off between.
+    fn reconnect(&mut self, stop: &StopSignal) -> Option<S> {
+        let mut wait = self.config.retry.0;
+        while !stop.is_stopped() {
+            if let Ok(s) = (self.open)() {
+                return Some(s);
+            }
+            let end = Instant::now() + wait;
+            while !stop.is_stopped() && Instant::now() < end {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            wait = (wait * 2).min(self.config.retry.1);
+        }
+        None
+    }
+
+    /// Records from `stream` until it fails, stalls or `stop`; why it ended, if it failed.
+    fn follow(
+        &mut self,
+        stream: &mut S,
+        out: &mut Publisher,
+        stop: &StopSignal,
+    ) -> Result<Option<String>> {
+        let frame = format!("{}_optical", self.config.name);
+        let mut map: Option<StampMap> = None;
+        let mut last_frame = Instant::now();
+        while !stop.is_stopped() {
+            let part = match stream.next_part() {
+                Err(e) => return Ok(Some(e.to_string())),
+                Ok(None) => {
+                    if last_frame.elapsed() >= self.config.lost_after {
+                        return Ok(Some(format!(
+                            "no frame for {:.1} s",
+                            self.config.lost_after.as_secs_f64()
+                        )));
+                    }
+                    continue;
+                }
+                Ok(Some(Err(PartError::TooLarge { .. }))) => {
+                    self.faults.add("too_large", 1);
+                    continue;
+                }
+                Ok(Some(Err(PartError::BadHeaders(_)))) => {
+                    self.faults.add("bad_part", 1);
+                    continue;
+                }
+                Ok(Some(Ok(part))) => part,
+            };
+            if !part.is_complete_jpeg() {
+                self.faults.add("incomplete_jpeg", 1);
+                continue;
+            }
+            last_frame = Instant::now();
+            let host = out.clock().log_time(0);
+            let stamp = match part.header("x-timestamp").and_then(parse_timestamp) {
+                Some(device) => StampMap::stamp(&mut map, device, host),
+                None => host,
+            };
+            let msg = CompressedImage {
+                header: Header::new(stamp, &frame),
+                format: "jpeg".into(),
+                data: part.body,
+            };
+            out.publish(0, stamp, &msg)?;
+        }
+        Ok(None)
+    }
+}
+
+impl<S: FrameStream, F: FnMut() -> io::Result<S> + Send> Source for CameraSource<S, F> {
+    fn name(&self) -> &str {
+        &self.config.name
+    }
+
+    fn channels(&self) -> Vec<ChannelSpec> {
+        vec![ChannelSpec::of::<CompressedImage>(
+            &topics::camera_image_topic(&self.config.name),
+        )]
+    }
+
+    fn fault_counts(&self) -> Option<FaultCounts> {
+        Some(self.faults.clone())
+    }
+
+    fn run(&mut self, out: &mut Publisher, stop: &StopSignal) -> Result<()> {
+        let mut stream = self.stream.take();
+        while !stop.is_stopped() {
+            let Some(mut s) = stream.take() else {
+                match self.reconnect(stop) {
+                    Some(s) => {
+                        out.session_event(
+                            out.clock().log_time(0),
+                            EventKind::DeviceBack,
+                            "streaming",
+                        )?;
+                        stream = Some(s);
+                        continue;
+                    }
+                    None => break,
+                }
+            };
+            if let Some(why) = self.follow(&mut s, out, stop)? {
+                out.session_event(
+                    out.clock().log_time(0),
+                    EventKind::DeviceLost,
+                    &format!("the stream is gone: {why}"),
+                )?;
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn server_timestamps_are_seconds_with_a_fraction() {
+        assert_eq!(parse_timestamp("12.5"), Some(12_500_000_000));
+        assert_eq!(
+            parse_timestamp("1600000000.000123"),
+            Some(1_600_000_000_000_123_000)
+        );
+        assert_eq!(parse_timestamp("7"), Some(7_000_000_000));
+        assert_eq!(parse_timestamp("x"), None);
+        let mut map = None;
+        assert_eq!(StampMap::stamp(&mut map, 10, 1000), 1000);
+        assert_eq!(StampMap::stamp(&mut map, 15, 2000), 1005);
+    }
+}

@@ -1,0 +1,112 @@
+//! `ctr-record session` and `probe` with an MJPEG camera: an HTTP server of ours on loopback
+//! (a fake, serving what mjpg-streamer serves) streaming the bench's JPEG frames at 30 fps.
+
+use std::io::{Read, Write};
+use std::net::TcpListener;
+use std::path::Path;
+use std::process::Command;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use ctr_formats::SessionReader;
+use ctr_formats::msgs::CompressedImage;
+use ctr_tests::{binary, scratch_dir, stderr};
+
+/// Serves `frames` in a loop at 30 fps to every client until `stop`; the stream's URL.
+fn camera(frames: Arc<Vec<Vec<u8>>>, stop: Arc<AtomicBool>) -> String {
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let url = format!("http://{}/?action=stream", listener.local_addr().unwrap());
+    std::thread::spawn(move || {
+        for conn in listener.incoming() {
+            let Ok(mut s) = conn else { return };
+            let (frames, stop) = (Arc::clone(&frames), Arc::clone(&stop));
+            std::thread::spawn(move || {
+                let mut req = [0u8; 1024];
+                let _ = s.read(&mut req);
+                let head = "HTTP/1.0 200 OK\r\nContent-Type: multipart/x-mixed-replace;\
+                            boundary=boundarydonotcross\r\n\r\n";
+                if s.write_all(head.as_bytes()).is_err() {
+                    return;
+                }
+                for f in frames.iter().cycle() {
+                    if stop.load(Ordering::SeqCst) {
+                        return;
+                    }
+                    let part = format!(
+                        "--boundarydonotcross\r\nContent-Type: image/jpeg\r\nContent-Length: \
+                         {}\r\n\r\n",
+                        f.len()
+                    );
+                    if s.write_all(part.as_bytes()).is_err()
+                        || s.write_all(f).is_err()
+                        || s.write_all(b"\r\n").is_err()
+                    {
+                        return;
+                    }
+                    std::thread::sleep(Duration::from_millis(33));
+                }
+            });
+        }
+    });
+    url
+}
+
+#[test]
+fn a_session_records_an_mjpeg_camera_and_probe_sees_it() {
+    let _cpu = ctr_tests::shared_cpu();
+    let dir = scratch_dir("record_camera");
+    let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("../sample_logs/target1.mcap");
+    let frames: Vec<Vec<u8>> = SessionReader::open(&sample)
+        .unwrap()
+        .decoded::<CompressedImage>("/cam_xz/image/compressed")
+        .unwrap()
+        .into_iter()
+        .take(10)
+        .map(|m| m.msg.data)
+        .collect();
+    let stop = Arc::new(AtomicBool::new(false));
+    let url = camera(Arc::new(frames.clone()), Arc::clone(&stop));
+    let config = dir.join("LAB.toml");
+    std::fs::write(
+        &config,
+        format!(
+            "[session]\noperator = \"A\"\nphantom = \"P\"\ntarget = \"T\"\n\n[[source]]\nkind = \
+             \"camera\"\nname = \"cam_xz\"\nurl = \"{url}\"\n"
+        ),
+    )
+    .unwrap();
+    let probe = Command::new(binary("ctr-record"))
+        .args(["probe", "--config", config.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&probe.stdout).into_owned();
+    assert_eq!(probe.status.code(), Some(0), "{text}");
+    assert!(text.contains("streaming MJPEG: a 640x360 frame"), "{text}");
+
+    let out = dir.join("camera.mcap");
+    let o = Command::new(binary("ctr-record"))
+        .args(["session", "--config", config.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .args(["--duration", "2", "-q"])
+        .output()
+        .unwrap();
+    stop.store(true, Ordering::SeqCst);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let images = SessionReader::open(&out)
+        .unwrap()
+        .decoded::<CompressedImage>("/cam_xz/image/compressed")
+        .unwrap();
+    // About 2 s at 30 fps, each one of the served frames byte for byte, in the served order.
+    assert!(images.len() >= 40, "{}", images.len());
+    let first = frames
+        .iter()
+        .position(|f| *f == images[0].msg.data)
+        .unwrap();
+    for (k, m) in images.iter().enumerate() {
+        assert!(
+            m.msg.data == frames[(first + k) % frames.len()],
+            "frame {k}"
+        );
+    }
+}
