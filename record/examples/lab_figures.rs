@@ -17,6 +17,9 @@
 //! end-to-end tests build (`target/pyref-venv`, made by `cargo test -p ctr-tests`).
 #![allow(clippy::unwrap_used, clippy::expect_used)] // A measurement script: fail loudly.
 
+#[path = "common/proc_cpu.rs"]
+mod proc_cpu;
+
 #[path = "../tests/ndi_fake.rs"]
 #[allow(dead_code)]
 mod ndi_fake;
@@ -24,7 +27,7 @@ mod ndi_fake;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::atomic::Ordering;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use ctr_formats::SessionReader;
 use ctr_formats::msgs::EmSample;
@@ -40,40 +43,6 @@ fn python() -> PathBuf {
     std::env::var_os("CTR_PYTHON")
         .map(PathBuf::from)
         .unwrap_or_else(|| workspace().join("target/pyref-venv/bin/python"))
-}
-
-/// User + system CPU ticks of process `pid` (all threads), if it is still there.
-fn cpu_ticks(pid: u32) -> Option<u64> {
-    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
-    // Fields after the command name (which is in parentheses and may hold spaces).
-    let rest = &stat[stat.rfind(')')? + 2..];
-    let f: Vec<&str> = rest.split(' ').collect();
-    // utime and stime are fields 14 and 15 of the whole line: 11 and 12 after the name.
-    Some(f.get(11)?.parse::<u64>().ok()? + f.get(12)?.parse::<u64>().ok()?)
-}
-
-/// Each thread of process `pid`: its id, name and user + system CPU ticks.
-fn thread_ticks(pid: u32) -> Vec<(String, String, u64)> {
-    let Ok(dir) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
-        return Vec::new();
-    };
-    dir.flatten()
-        .filter_map(|t| {
-            let stat = std::fs::read_to_string(t.path().join("stat")).ok()?;
-            let name = stat[stat.find('(')? + 1..stat.rfind(')')?].to_owned();
-            let f: Vec<&str> = stat[stat.rfind(')')? + 2..].split(' ').collect();
-            let ticks = f.get(11)?.parse::<u64>().ok()? + f.get(12)?.parse::<u64>().ok()?;
-            Some((t.file_name().to_string_lossy().into_owned(), name, ticks))
-        })
-        .collect()
-}
-
-fn clock_ticks_per_second() -> f64 {
-    let out = Command::new("getconf").arg("CLK_TCK").output().unwrap();
-    String::from_utf8_lossy(&out.stdout)
-        .trim()
-        .parse()
-        .unwrap_or(100.0)
 }
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
@@ -132,28 +101,13 @@ fn main() {
         .stdout(Stdio::piped())
         .spawn()
         .unwrap();
-    // The recorder's CPU, read until it exits (the last reading is within 50 ms of its end).
-    let pid = child.id();
     let started = Instant::now();
-    let mut ticks = 0;
-    // Per thread id: name and the most ticks seen (threads end before the process).
-    let mut threads: std::collections::BTreeMap<String, (String, u64)> = Default::default();
-    while child.try_wait().unwrap().is_none() {
-        if let Some(t) = cpu_ticks(pid) {
-            ticks = t;
-            for (tid, name, t) in thread_ticks(pid) {
-                let e = threads.entry(tid).or_insert((name, 0));
-                e.1 = e.1.max(t);
-            }
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    let (cpu_s, threads) = proc_cpu::cpu_until_exit(&mut child);
     let wall_s = started.elapsed().as_secs_f64();
     let peer = peer.wait_with_output().unwrap();
     stop.store(true, Ordering::SeqCst);
     server.join().unwrap();
     println!("peer: {}", String::from_utf8_lossy(&peer.stdout).trim());
-    let cpu_s = ticks as f64 / clock_ticks_per_second();
     println!(
         "recorder: {cpu_s:.2} s CPU over a {session_s} s session ({wall_s:.1} s wall, start-up \
          included): {:.1} % of one core",
@@ -162,12 +116,9 @@ fn main() {
 
     let reader = SessionReader::open(&out).unwrap();
     let stats = reader.recording_stats().unwrap().unwrap();
-    let mut threads: Vec<(String, u64)> = threads.into_values().collect();
-    threads.sort_by_key(|(_, t)| std::cmp::Reverse(*t));
     let per_thread: Vec<String> = threads
         .iter()
-        .filter(|(_, t)| *t > 0)
-        .map(|(n, t)| format!("{n} {:.2} s", *t as f64 / clock_ticks_per_second()))
+        .map(|(n, t)| format!("{n} {t:.2} s"))
         .collect();
     println!("by thread: {}", per_thread.join(", "));
     println!("faults: {:?}", stats.faults);
