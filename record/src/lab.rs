@@ -98,6 +98,9 @@ pub struct CameraSourceConfig {
     pub name: String,
     /// The stream's `http://` URL.
     pub url: String,
+    /// A ROS camera_info YAML file (relative to the config's folder), written to
+    /// `/<name>/camera_info`.
+    pub intrinsics: Option<PathBuf>,
 }
 
 /// One `[[source]]`.
@@ -498,7 +501,6 @@ fn source(path: &Path, index: usize, t: &Table) -> Result<SourceConfig> {
                 ("width", "V4L2 format requests (width, height, fps)"),
                 ("height", "V4L2 format requests (width, height, fps)"),
                 ("fps", "V4L2 format requests (width, height, fps)"),
-                ("intrinsics", "reading camera_info YAML (intrinsics = ...)"),
             ] {
                 if f.get(key).is_some() {
                     return Err(f.bad(key, format!("{what} is not built yet; use url")));
@@ -506,7 +508,12 @@ fn source(path: &Path, index: usize, t: &Table) -> Result<SourceConfig> {
             }
             let url = f.required("url")?;
             crate::camera::HttpUrl::parse(&url).map_err(|e| f.bad("url", e))?;
-            SourceConfig::Camera(CameraSourceConfig { name, url })
+            let intrinsics = f.string("intrinsics")?.map(PathBuf::from);
+            SourceConfig::Camera(CameraSourceConfig {
+                name,
+                url,
+                intrinsics,
+            })
         }
         other => {
             return Err(f.bad(

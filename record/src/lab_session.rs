@@ -13,6 +13,7 @@ use ctr_formats::msgs::{Header, Quaternion, TfMessage, Transform, TransformStamp
 use ctr_formats::{SessionMetadata, WriteSettings, topics};
 use ctr_robot::TubeSet;
 
+use crate::camera::intrinsics::parse_camera_info;
 use crate::camera::{CameraConfig, CameraSource, HttpUrl, MjpegStream};
 use crate::clock::{Clock, system_now_nanos};
 use crate::error::{RecordError, Result};
@@ -64,6 +65,15 @@ impl std::fmt::Debug for LabSession {
         f.debug_struct("LabSession")
             .field("config", &self.config.path)
             .finish_non_exhaustive()
+    }
+}
+
+/// `file` as given, or relative to the config file's folder.
+fn relative_to(config: &Path, file: &Path) -> PathBuf {
+    if file.is_absolute() {
+        file.to_owned()
+    } else {
+        config.parent().unwrap_or(Path::new("")).join(file)
     }
 }
 
@@ -127,7 +137,28 @@ impl LabSession {
                 continue;
             };
             let url = HttpUrl::parse(&c.url).map_err(|e| bad_source(&config, i, ".url", e))?;
-            let source = CameraSource::connect(CameraConfig::new(&c.name), move || {
+            let mut camera = CameraConfig::new(&c.name);
+            if let Some(file) = &c.intrinsics {
+                let path = relative_to(&config.path, file);
+                let text = std::fs::read_to_string(&path).map_err(|e| {
+                    bad_source(
+                        &config,
+                        i,
+                        ".intrinsics",
+                        format!("{}: {e}", path.display()),
+                    )
+                })?;
+                let info = parse_camera_info(&text).map_err(|e| {
+                    bad_source(
+                        &config,
+                        i,
+                        ".intrinsics",
+                        format!("{}: {e}", path.display()),
+                    )
+                })?;
+                camera.camera_info = Some(info);
+            }
+            let source = CameraSource::connect(camera, move || {
                 MjpegStream::connect(&url, CAMERA_TIMEOUT, MAX_FRAME_BYTES)
             })
             .map_err(|e| {

@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use ctr_formats::SessionReader;
-use ctr_formats::msgs::CompressedImage;
+use ctr_formats::msgs::{CameraInfo, CompressedImage};
 use ctr_tests::{binary, scratch_dir, stderr};
 
 /// Serves `frames` in a loop at 30 fps to every client until `stop`; the stream's URL.
@@ -68,14 +68,31 @@ fn a_session_records_an_mjpeg_camera_and_probe_sees_it() {
     let stop = Arc::new(AtomicBool::new(false));
     let url = camera(Arc::new(frames.clone()), Arc::clone(&stop));
     let config = dir.join("LAB.toml");
-    std::fs::write(
-        &config,
-        format!(
-            "[session]\noperator = \"A\"\nphantom = \"P\"\ntarget = \"T\"\n\n[[source]]\nkind = \
-             \"camera\"\nname = \"cam_xz\"\nurl = \"{url}\"\n"
-        ),
-    )
-    .unwrap();
+    let lab = format!(
+        "[session]\noperator = \"A\"\nphantom = \"P\"\ntarget = \"T\"\n\n[[source]]\nkind = \
+         \"camera\"\nname = \"cam_xz\"\nurl = \"{url}\"\nintrinsics = \"cam_xz.yaml\"\n"
+    );
+    std::fs::write(&config, &lab).unwrap();
+    // As ROS's camera_calibration writes it.
+    let yaml = "image_width: 640\nimage_height: 360\ncamera_name: cam_xz\ncamera_matrix:\n  rows: \
+                3\n  cols: 3\n  data: [500.5, 0, 320, 0, 501, 180, 0, 0, 1]\ndistortion_model: \
+                plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [0, 0, 0, 0, \
+                0]\n";
+    // A wrong file first: named with its key, and no recording.
+    std::fs::write(dir.join("cam_xz.yaml"), yaml.replace("501,", "501")).unwrap();
+    let o = Command::new(binary("ctr-record"))
+        .args(["session", "--config", config.to_str().unwrap(), "--out"])
+        .arg(dir.join("never.mcap"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert!(
+        err.contains("source[1].intrinsics") && err.contains("camera_matrix.data"),
+        "{err}"
+    );
+    assert!(!dir.join("never.mcap").exists());
+    std::fs::write(dir.join("cam_xz.yaml"), yaml).unwrap();
     let probe = Command::new(binary("ctr-record"))
         .args(["probe", "--config", config.to_str().unwrap()])
         .output()
@@ -93,8 +110,16 @@ fn a_session_records_an_mjpeg_camera_and_probe_sees_it() {
         .unwrap();
     stop.store(true, Ordering::SeqCst);
     assert!(o.status.success(), "{}", stderr(&o));
-    let images = SessionReader::open(&out)
-        .unwrap()
+    let reader = SessionReader::open(&out).unwrap();
+    let info = reader.decoded::<CameraInfo>("/cam_xz/camera_info").unwrap();
+    assert_eq!(info.len(), 1);
+    assert_eq!(
+        info[0].msg.k,
+        [500.5, 0.0, 320.0, 0.0, 501.0, 180.0, 0.0, 0.0, 1.0]
+    );
+    assert_eq!((info[0].msg.width, info[0].msg.height), (640, 360));
+    assert_eq!(info[0].msg.header.frame_id, "cam_xz_optical");
+    let images = reader
         .decoded::<CompressedImage>("/cam_xz/image/compressed")
         .unwrap();
     // About 2 s at 30 fps, each one of the served frames byte for byte, in the served order.

@@ -4,6 +4,7 @@
 //! `CompressedImage`, never decoded.
 
 pub mod http;
+pub mod intrinsics;
 pub mod multipart;
 pub mod source;
 

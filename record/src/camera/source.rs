@@ -4,13 +4,14 @@
 //! ustreamer send it; mapped once per connection onto the host clock), else the host's time
 //! when the part arrived; `log_time` is the host's. A part that is not a complete JPEG, or that
 //! is too large, is counted and skipped. A dropped connection, or no frame for a while, is a
-//! `device_lost` event; the source reconnects with back-off and writes `device_back`.
+//! `device_lost` event; the source reconnects with back-off and writes `device_back`. Given
+//! the camera's intrinsics, it writes `/<name>/camera_info` once at the start.
 
 use std::io;
 use std::time::{Duration, Instant};
 
 use ctr_formats::events::EventKind;
-use ctr_formats::msgs::{CompressedImage, Header};
+use ctr_formats::msgs::{CameraInfo, CompressedImage, Header};
 use ctr_formats::topics;
 
 use super::http::MjpegStream;
@@ -43,6 +44,8 @@ pub struct CameraConfig {
     pub lost_after: Duration,
     /// First and longest wait between attempts to reconnect.
     pub retry: (Duration, Duration),
+    /// Its intrinsics, written once to `/<name>/camera_info` when the recording starts.
+    pub camera_info: Option<CameraInfo>,
 }
 
 impl CameraConfig {
@@ -53,6 +56,7 @@ impl CameraConfig {
             name: name.to_owned(),
             lost_after: Duration::from_secs(2),
             retry: (Duration::from_millis(500), Duration::from_secs(8)),
+            camera_info: None,
         }
     }
 }
@@ -200,9 +204,15 @@ impl<S: FrameStream, F: FnMut() -> io::Result<S> + Send> Source for CameraSource
     }
 
     fn channels(&self) -> Vec<ChannelSpec> {
-        vec![ChannelSpec::of::<CompressedImage>(
+        let mut c = vec![ChannelSpec::of::<CompressedImage>(
             &topics::camera_image_topic(&self.config.name),
-        )]
+        )];
+        if self.config.camera_info.is_some() {
+            c.push(ChannelSpec::of::<CameraInfo>(&topics::camera_info_topic(
+                &self.config.name,
+            )));
+        }
+        c
     }
 
     fn fault_counts(&self) -> Option<FaultCounts> {
@@ -210,6 +220,14 @@ impl<S: FrameStream, F: FnMut() -> io::Result<S> + Send> Source for CameraSource
     }
 
     fn run(&mut self, out: &mut Publisher, stop: &StopSignal) -> Result<()> {
+        if let Some(info) = &self.config.camera_info {
+            let stamp = out.clock().log_time(0);
+            let msg = CameraInfo {
+                header: Header::new(stamp, &format!("{}_optical", self.config.name)),
+                ..info.clone()
+            };
+            out.publish(1, stamp, &msg)?;
+        }
         let mut stream = self.stream.take();
         while !stop.is_stopped() {
             let Some(mut s) = stream.take() else {
