@@ -17,7 +17,18 @@ fn the_example_parses_to_what_it_says() {
     let c = LabConfig::load(&example()).unwrap();
     assert_eq!(c.session.operator, "A. Surgeon");
     assert_eq!(c.session.tube_set, "1");
-    assert_eq!(c.sources.len(), 4);
+    assert_eq!(c.sources.len(), 5);
+    let SourceConfig::Camera(cam) = &c.sources[4] else {
+        panic!("{:?}", c.sources[4])
+    };
+    assert_eq!(
+        (
+            cam.name.as_str(),
+            cam.url.as_str(),
+            cam.intrinsics.as_deref()
+        ),
+        ("cam_yz", "http://127.0.0.1:8080/?action=stream", None)
+    );
     let SourceConfig::Ndi(n) = &c.sources[0] else {
         panic!("{:?}", c.sources[0])
     };
@@ -196,6 +207,34 @@ fn each_mistake_names_the_file_and_the_field() {
     // No sources at all.
     let e = error("[session]\noperator = \"A\"\nphantom = \"P\"\ntarget = \"T\"\n");
     assert!(e.contains("source: is missing"), "{e}");
+}
+
+#[test]
+fn camera_mistakes_are_named() {
+    let cam = |extra: &str| {
+        format!("{BASE}\n[[source]]\nkind = \"camera\"\nname = \"cam_yz\"\n{extra}\n")
+    };
+    let e = error(&cam("url = \"rtsp://cam/stream\""));
+    assert!(
+        e.contains("source[3].url") && e.contains("only http://"),
+        "{e}"
+    );
+    let e = error(&cam("device = \"/dev/video0\""));
+    assert!(
+        e.contains("source[3].device") && e.contains("not built yet"),
+        "{e}"
+    );
+    let e = error(&cam(""));
+    assert!(e.contains("source[3].url: is missing"), "{e}");
+    let e = error(&format!(
+        "{}\nurl = \"http://127.0.0.1:1/\"\n[[source]]\nkind = \"camera\"\nname = \"cam_yz\"\n\
+         url = \"http://127.0.0.1:2/\"\n",
+        cam("")
+    ));
+    assert!(
+        e.contains("source[4].name") && e.contains("camera cam_yz"),
+        "{e}"
+    );
 }
 
 #[test]
