@@ -21,6 +21,7 @@
 pub mod camera;
 pub mod clock;
 pub mod error;
+pub mod igtl;
 pub mod lab;
 pub mod lab_session;
 pub mod marks;

@@ -287,7 +287,9 @@ fn ensure_venv(venv: &Path) -> Result<PathBuf, String> {
                 "--no-input",
             ])
             // Wheels only: a missing wheel fails at once instead of compiling for minutes.
+            // crcmod (pyigtl's CRC) is published as source only; it builds in seconds.
             .arg("--only-binary=:all:")
+            .arg("--no-binary=crcmod")
             .arg("-r")
             .arg(&requirements),
         "install the reference packages",

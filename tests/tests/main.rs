@@ -3,7 +3,8 @@
 //! reference readers, realtime recordings killed and interrupted), `record_cli` (subcommands,
 //! bad inputs), `record_session` (a real session from `LAB.toml`, the NDI tracker a fake on a
 //! pseudo-terminal, keys typed as marks), `record_camera` (an MJPEG camera), `record_ros2` (ROS 2 topics from a Cyclone DDS peer,
-//! `probe`, `mark`) and `ndi_client` (the fake NDI tracker against PlusToolkit's ndicapi);
+//! `probe`, `mark`), `ndi_client` (the fake NDI tracker against PlusToolkit's ndicapi) and
+//! `igtl_peer` (the OpenIGTLink reader on pyigtl's messages);
 //! `fk`, `paths`, `bag` and `replay_cli` for `ctr-replay`; `analyze_cli` (`segment` and
 //! `calibrate`) and `report` for `ctr-analyze`; `python_readers` checks the reference-reader
 //! harness itself.
@@ -17,6 +18,7 @@ mod analyze_cli;
 // The fake NDI Aurora, shared with ctr-record's own tests.
 mod bag;
 mod fk;
+mod igtl_peer;
 mod ndi_client;
 #[path = "../../record/tests/ndi_fake.rs"]
 #[allow(dead_code)]
