@@ -103,9 +103,26 @@ pub struct CameraSourceConfig {
     pub intrinsics: Option<PathBuf>,
 }
 
+/// An OpenIGTLink server (`kind = "igtl"`): PLUS Server, 3D Slicer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IgtlSourceConfig {
+    /// The source's name (the poses' frame).
+    pub name: String,
+    /// The server's host.
+    pub host: String,
+    /// Its port (default 18944).
+    pub port: u16,
+    /// Device name → topic, for TRANSFORM and POSITION.
+    pub transforms: std::collections::BTreeMap<String, String>,
+    /// Device name → camera name, for IMAGE.
+    pub images: std::collections::BTreeMap<String, String>,
+}
+
 /// One `[[source]]`.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SourceConfig {
+    /// An OpenIGTLink server.
+    Igtl(IgtlSourceConfig),
     /// A camera streaming MJPEG over HTTP.
     Camera(CameraSourceConfig),
     /// An NDI tracker over its serial port.
@@ -515,10 +532,64 @@ fn source(path: &Path, index: usize, t: &Table) -> Result<SourceConfig> {
                 intrinsics,
             })
         }
+        "igtl" => {
+            let name = f.required("name")?;
+            if !topic_name(&name) {
+                return Err(f.bad("name", format!("{name:?}: letters, digits and _ only")));
+            }
+            let host = f.required("host")?;
+            let port = match f.number("port")? {
+                None => 18944,
+                Some(p) if p.fract() == 0.0 && (1.0..=65535.0).contains(&p) => p as u16,
+                Some(p) => return Err(f.bad("port", format!("{p}: must be 1 to 65535"))),
+            };
+            let map = |f: &mut Fields<'_>, key: &'static str, topic: bool| {
+                let mut out = std::collections::BTreeMap::new();
+                match f.get(key) {
+                    None => {}
+                    Some(Value::Table(t)) => {
+                        for (device, v) in t {
+                            let field = format!("{key}.{device}");
+                            let Value::String(to) = v else {
+                                return Err(f.bad(&field, "must be a string"));
+                            };
+                            let ok = if topic {
+                                to.starts_with('/') && to.len() > 1
+                            } else {
+                                topic_name(to)
+                            };
+                            if !ok {
+                                let what = if topic {
+                                    "a topic (/...)"
+                                } else {
+                                    "a camera name"
+                                };
+                                return Err(f.bad(&field, format!("{to:?} is not {what}")));
+                            }
+                            out.insert(device.clone(), to.clone());
+                        }
+                    }
+                    Some(_) => return Err(f.bad(key, "must be a table of device = name")),
+                }
+                Ok(out)
+            };
+            let transforms = map(&mut f, "transforms", true)?;
+            let images = map(&mut f, "images", false)?;
+            if transforms.is_empty() && images.is_empty() {
+                return Err(f.bad("transforms", "no transforms or images to record"));
+            }
+            SourceConfig::Igtl(IgtlSourceConfig {
+                name,
+                host,
+                port,
+                transforms,
+                images,
+            })
+        }
         other => {
             return Err(f.bad(
                 "kind",
-                format!("{other:?} is not known; known: ndi, ros2, camera"),
+                format!("{other:?} is not known; known: ndi, ros2, camera, igtl"),
             ));
         }
     };
@@ -554,6 +625,7 @@ fn check_unique(path: &Path, sources: &[SourceConfig]) -> Result<()> {
             SourceConfig::Ndi(n) => (format!("ndi {}", n.name), "name"),
             SourceConfig::Ros2(r) => (format!("topic {}", r.topic), "topic"),
             SourceConfig::Camera(c) => (format!("camera {}", c.name), "name"),
+            SourceConfig::Igtl(g) => (format!("igtl {}", g.name), "name"),
         };
         if !seen.insert(key.clone()) {
             return Err(bad(

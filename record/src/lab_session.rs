@@ -17,6 +17,7 @@ use crate::camera::intrinsics::parse_camera_info;
 use crate::camera::{CameraConfig, CameraSource, HttpUrl, MjpegStream};
 use crate::clock::{Clock, system_now_nanos};
 use crate::error::{RecordError, Result};
+use crate::igtl::{IgtlConfig, IgtlSource};
 use crate::lab::{LabConfig, SourceConfig};
 use crate::marks::{ButtonMarks, KeyboardMarks, MarkLog};
 use crate::ndi::{NdiConfig, NdiSource, SerialPort};
@@ -170,6 +171,22 @@ impl LabSession {
             })?;
             sources.push(Box::new(source));
         }
+        for (i, s) in config.sources.iter().enumerate() {
+            let SourceConfig::Igtl(g) = s else {
+                continue;
+            };
+            let mut c = IgtlConfig::new(&g.name, &g.host, g.port);
+            c.transforms = g.transforms.clone();
+            c.images = g.images.clone();
+            let source = IgtlSource::connect(c).map_err(|e| {
+                let why = match e {
+                    RecordError::Source { reason, .. } => reason,
+                    other => other.to_string(),
+                };
+                bad_source(&config, i, "", format!("{}: {why}", g.name))
+            })?;
+            sources.push(Box::new(source));
+        }
         let marks = MarkLog::default();
         for source in ros2_sources(&config, &marks)? {
             sources.push(source);
@@ -252,7 +269,7 @@ impl LabSession {
             .iter()
             .filter_map(|s| match s {
                 SourceConfig::Ndi(n) => Some(n.name.clone()),
-                SourceConfig::Ros2(_) | SourceConfig::Camera(_) => None,
+                SourceConfig::Ros2(_) | SourceConfig::Camera(_) | SourceConfig::Igtl(_) => None,
             })
             .collect();
         if !frames.is_empty() {

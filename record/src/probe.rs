@@ -100,6 +100,21 @@ pub fn probe(config: Option<&LabConfig>, wait: Duration) -> ProbeReport {
                 let mut v = match s {
                     crate::lab::SourceConfig::Ndi(n) => probe_ndi(n),
                     crate::lab::SourceConfig::Camera(c) => probe_camera(&c.name, &c.url, wait),
+                    crate::lab::SourceConfig::Igtl(g) => {
+                        let c = crate::igtl::IgtlConfig::new(&g.name, &g.host, g.port);
+                        let (ok, line) = match crate::igtl::IgtlSource::connect(c) {
+                            Ok(_) => (
+                                true,
+                                "connected (messages are not read by the probe)".into(),
+                            ),
+                            Err(e) => (false, e.to_string()),
+                        };
+                        Verdict {
+                            source: format!("igtl {} ({}:{})", g.name, g.host, g.port),
+                            ok,
+                            lines: vec![line],
+                        }
+                    }
                     crate::lab::SourceConfig::Ros2(_) => continue,
                 };
                 v.source = format!("source[{}] {}", i + 1, v.source);

@@ -17,7 +17,13 @@ fn the_example_parses_to_what_it_says() {
     let c = LabConfig::load(&example()).unwrap();
     assert_eq!(c.session.operator, "A. Surgeon");
     assert_eq!(c.session.tube_set, "1");
-    assert_eq!(c.sources.len(), 5);
+    assert_eq!(c.sources.len(), 6);
+    let SourceConfig::Igtl(g) = &c.sources[5] else {
+        panic!("{:?}", c.sources[5])
+    };
+    assert_eq!((g.name.as_str(), g.port), ("plus", 18944));
+    assert_eq!(g.transforms["StylusToTracker"], "/plus/stylus/pose");
+    assert_eq!(g.images["Image_Reference"], "cam_us");
     let SourceConfig::Camera(cam) = &c.sources[4] else {
         panic!("{:?}", c.sources[4])
     };
@@ -235,6 +241,24 @@ fn camera_mistakes_are_named() {
         e.contains("source[4].name") && e.contains("camera cam_yz"),
         "{e}"
     );
+}
+
+#[test]
+fn igtl_mistakes_are_named() {
+    let igtl = |extra: &str| {
+        format!(
+            "{BASE}\n[[source]]\nkind = \"igtl\"\nname = \"plus\"\nhost = \"127.0.0.1\"\n{extra}\n"
+        )
+    };
+    let e = error(&igtl(""));
+    assert!(
+        e.contains("source[3].transforms: no transforms or images"),
+        "{e}"
+    );
+    let e = error(&igtl("transforms = { \"Stylus\" = \"stylus\" }"));
+    assert!(e.contains("source[3].transforms.Stylus"), "{e}");
+    let e = error(&igtl("port = 70000\nimages = { \"I\" = \"cam\" }"));
+    assert!(e.contains("source[3].port"), "{e}");
 }
 
 #[test]

@@ -2,7 +2,7 @@
 //! `ctr-record`, `ctr-replay` or `ctr-analyze` lives here. `record` (a simulated session in the
 //! reference readers, realtime recordings killed and interrupted), `record_cli` (subcommands,
 //! bad inputs), `record_session` (a real session from `LAB.toml`, the NDI tracker a fake on a
-//! pseudo-terminal, keys typed as marks), `record_camera` (an MJPEG camera), `record_ros2` (ROS 2 topics from a Cyclone DDS peer,
+//! pseudo-terminal, keys typed as marks), `record_camera` (an MJPEG camera), `record_igtl` (a pyigtl server), `record_ros2` (ROS 2 topics from a Cyclone DDS peer,
 //! `probe`, `mark`), `ndi_client` (the fake NDI tracker against PlusToolkit's ndicapi) and
 //! `igtl_peer` (the OpenIGTLink reader on pyigtl's messages);
 //! `fk`, `paths`, `bag` and `replay_cli` for `ctr-replay`; `analyze_cli` (`segment` and
@@ -28,6 +28,7 @@ mod python_readers;
 mod record;
 mod record_camera;
 mod record_cli;
+mod record_igtl;
 mod record_ros2;
 mod record_session;
 mod replay_cli;
