@@ -28,6 +28,9 @@ pub const EM_TIP_POSE: &str = "/aurora/tip/pose";
 pub const EM_TIP_SAMPLE: &str = "/aurora/tip/sample";
 /// Joint commands (`sensor_msgs/msg/JointState`).
 pub const JOINT_COMMAND: &str = "/ctr/joint_command";
+/// The robot's measured joints in a real session (`sensor_msgs/msg/JointState`, from its motor
+/// node; recorded as a `ros2` source).
+pub const JOINT_STATE: &str = "/ctr/joint_state";
 /// One record per control step (`ctr_msgs/msg/ControllerStep`).
 pub const CONTROLLER_STEP: &str = "/ctr/controller_step";
 /// The desired shape (`nav_msgs/msg/Path`).

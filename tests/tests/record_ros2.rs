@@ -257,8 +257,8 @@ fn every_message_of_a_reliable_cyclone_dds_peer_is_recorded_as_sent() {
     assert_eq!(copy.info().message_count, reader.info().message_count + 2);
     assert_readers_decode_all(&marked);
 
-    // The replayer takes the stylus and the measured joints (no joint commands in a session
-    // without a controller) and the marked phases; the report says the cameras are missing,
+    // The replayer takes the stylus and, as there are no joint commands in a session without
+    // a controller, the measured joints, and the marked phases; the report says the cameras are missing,
     // and fakes none.
     let rep = dir.join("replay");
     let args = [
@@ -268,11 +268,14 @@ fn every_message_of_a_reliable_cyclone_dds_peer_is_recorded_as_sent() {
         rep.to_str().unwrap(),
         "--stylus-topic",
         "/phantom/state",
-        "--joint-topic",
-        "/ctr/joint_state",
     ];
     let o = run("ctr-replay", &args, "");
     assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("starting from the measured joints on /ctr/joint_state"),
+        "{}",
+        stderr(&o)
+    );
     let summary = std::fs::read_to_string(rep.join("summary.json")).unwrap();
     assert!(
         summary.contains("navigation") && summary.contains("manipulation"),

@@ -234,7 +234,8 @@ pub fn joint_values_at(
 }
 
 /// The joint values to start from: the joint command in force at the first waypoint, else
-/// the scenario's `q_init` (with a warning); with where they came from.
+/// (for the default topic) the measured joints on `/ctr/joint_state`, else the scenario's
+/// `q_init` (each with a warning); with where they came from.
 ///
 /// # Errors
 ///
@@ -263,6 +264,27 @@ pub(crate) fn initial_joints(
             )
         })?;
         return Ok((q, format!("{topic} at log time {t} ns")));
+    }
+    // A real session without a controller in the loop has no joint commands, but may have the
+    // robot's measured joints.
+    let measured = ctr_formats::topics::JOINT_STATE;
+    if topic == ctr_formats::topics::JOINT_COMMAND {
+        if let Some((t, q)) = joint_values_at(reader, file, measured, n, first_nanos)? {
+            limits.check(&q).map_err(|e| {
+                bad_unless(
+                    file,
+                    format!(
+                        "the measured joints on {measured} at log time {t} ns are outside \
+                         the joint limits ({e})"
+                    ),
+                    Remedy::InitialJoints,
+                )
+            })?;
+            warnings.note(format!(
+                "no joint commands on {topic}: starting from the measured joints on {measured}"
+            ));
+            return Ok((q, format!("{measured} at log time {t} ns")));
+        }
     }
     if let Some(s) = scenario {
         warnings.note(format!(
