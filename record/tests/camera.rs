@@ -40,6 +40,19 @@ fn part(body: &[u8], length: bool, stamp_s: f64) -> Vec<u8> {
     p
 }
 
+/// Reads a request's head (so that closing the socket later sends a FIN, not a reset for
+/// unread bytes).
+fn read_request(s: &mut TcpStream) {
+    let mut head = Vec::new();
+    let mut b = [0u8; 256];
+    while !head.windows(4).any(|w| w == b"\r\n\r\n") {
+        match s.read(&mut b) {
+            Ok(0) | Err(_) => return,
+            Ok(n) => head.extend_from_slice(&b[..n]),
+        }
+    }
+}
+
 /// Serves connection k the bytes of `script[k]`, then closes it (the last one stays open
 /// until `stop`).
 fn serve(script: Vec<Vec<u8>>, stop: Arc<AtomicBool>) -> (String, Arc<AtomicUsize>) {
@@ -52,8 +65,7 @@ fn serve(script: Vec<Vec<u8>>, stop: Arc<AtomicBool>) -> (String, Arc<AtomicUsiz
             let Ok((mut s, _)) = listener.accept() else {
                 return;
             };
-            let mut req = [0u8; 1024];
-            let _ = s.read(&mut req);
+            read_request(&mut s);
             let head = "HTTP/1.0 200 OK\r\nContent-Type: multipart/x-mixed-replace;\
                         boundary=boundarydonotcross\r\nCache-Control: no-cache\r\n\r\n";
             s.write_all(head.as_bytes()).unwrap();
@@ -150,8 +162,9 @@ fn every_complete_frame_is_recorded_as_served_and_the_bad_ones_counted() {
     let events = reader.decoded::<SessionEvent>("/session/event").unwrap();
     let kinds: Vec<&str> = events.iter().map(|e| e.msg.event.as_str()).collect();
     assert_eq!(kinds, ["device_lost", "device_back"], "{events:?}");
+    // The server closed the connection mid-part (a FIN, or a reset, depending on timing).
     assert!(
-        events[0].msg.detail.contains("closed the stream"),
+        events[0].msg.detail.contains("the stream is gone"),
         "{events:?}"
     );
 }
