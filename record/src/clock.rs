@@ -14,6 +14,21 @@ pub fn system_now_nanos() -> u64 {
         .unwrap_or(0)
 }
 
+/// Maps a device's own clock onto the host's: the offset between the two is taken at the first
+/// stamp and kept (once per connection), so the device's spacing of its stamps is preserved.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct DeviceOffset(Option<i128>);
+
+impl DeviceOffset {
+    /// `device_nanos` on the host clock, anchoring at `host_nanos` the first time.
+    pub fn map(&mut self, device_nanos: u64, host_nanos: u64) -> u64 {
+        let offset = *self
+            .0
+            .get_or_insert(i128::from(host_nanos) - i128::from(device_nanos));
+        u64::try_from((i128::from(device_nanos) + offset).max(0)).unwrap_or(host_nanos)
+    }
+}
+
 /// How log times are assigned.
 #[derive(Clone, Debug)]
 pub enum Clock {
@@ -65,5 +80,17 @@ impl Clock {
             Self::Wall { .. } => "wall",
             Self::Simulated { .. } => "simulated",
         }
+    }
+}
+
+#[cfg(test)]
+mod device_offset_tests {
+    use super::*;
+
+    #[test]
+    fn a_device_clock_is_anchored_once() {
+        let mut map = DeviceOffset::default();
+        assert_eq!(map.map(10, 1000), 1000);
+        assert_eq!(map.map(15, 2000), 1005);
     }
 }

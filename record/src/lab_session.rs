@@ -121,15 +121,8 @@ impl LabSession {
             c.registration = config.registration;
             let port = n.port.clone();
             let source = NdiSource::connect(c, move || SerialPort::open(&port)).map_err(|e| {
-                let why = match e {
-                    RecordError::Source { reason, .. } => reason,
-                    other => other.to_string(),
-                };
-                RecordError::BadConfig {
-                    file: config.path.clone(),
-                    field: format!("source[{}]", i + 1),
-                    reason: format!("{} ({}): {why}", n.name, n.port.display()),
-                }
+                let why = format!("{} ({}): {}", n.name, n.port.display(), reason_of(e));
+                bad_source(&config, i, "", why)
             })?;
             sources.push(Box::new(source));
         }
@@ -163,11 +156,8 @@ impl LabSession {
                 MjpegStream::connect(&url, CAMERA_TIMEOUT, MAX_FRAME_BYTES)
             })
             .map_err(|e| {
-                let why = match e {
-                    RecordError::Source { reason, .. } => reason,
-                    other => other.to_string(),
-                };
-                bad_source(&config, i, "", format!("{} ({}): {why}", c.name, c.url))
+                let why = format!("{} ({}): {}", c.name, c.url, reason_of(e));
+                bad_source(&config, i, "", why)
             })?;
             sources.push(Box::new(source));
         }
@@ -178,13 +168,8 @@ impl LabSession {
             let mut c = IgtlConfig::new(&g.name, &g.host, g.port);
             c.transforms = g.transforms.clone();
             c.images = g.images.clone();
-            let source = IgtlSource::connect(c).map_err(|e| {
-                let why = match e {
-                    RecordError::Source { reason, .. } => reason,
-                    other => other.to_string(),
-                };
-                bad_source(&config, i, "", format!("{}: {why}", g.name))
-            })?;
+            let source = IgtlSource::connect(c)
+                .map_err(|e| bad_source(&config, i, "", format!("{}: {}", g.name, reason_of(e))))?;
             sources.push(Box::new(source));
         }
         let marks = MarkLog::default();
@@ -337,6 +322,14 @@ pub(crate) fn ros2_domains(config: &LabConfig) -> Result<BTreeMap<u16, (usize, V
 }
 
 /// An error about `source[i + 1]` (and `field` in it) of `config`.
+/// Why a device did not start, without the source's name (the config error names it).
+fn reason_of(e: RecordError) -> String {
+    match e {
+        RecordError::Source { reason, .. } => reason,
+        other => other.to_string(),
+    }
+}
+
 fn bad_source(config: &LabConfig, i: usize, field: &str, reason: String) -> RecordError {
     RecordError::BadConfig {
         file: config.path.clone(),

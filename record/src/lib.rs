@@ -26,6 +26,7 @@ pub mod lab;
 pub mod lab_session;
 pub mod marks;
 pub mod ndi;
+mod net;
 pub mod pipeline;
 pub mod probe;
 pub mod queue;

@@ -5,6 +5,7 @@
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
+use std::time::{Duration, Instant};
 
 use ctr_formats::events::EventKind;
 use ctr_formats::msgs::{Header, RosMessage, SessionEvent};
@@ -87,6 +88,36 @@ impl FaultCounts {
             .unwrap_or_else(PoisonError::into_inner)
             .clone()
     }
+}
+
+/// Sleeps `d`, waking early when `stop` is raised.
+pub(crate) fn sleep_unless(stop: &StopSignal, d: Duration) {
+    let end = Instant::now() + d;
+    while !stop.is_stopped() {
+        let now = Instant::now();
+        if now >= end {
+            return;
+        }
+        std::thread::sleep((end - now).min(Duration::from_millis(50)));
+    }
+}
+
+/// Calls `attempt` until it gives a value or `stop` is raised, waiting between attempts with
+/// back-off: `retry.0` first, doubling up to `retry.1` (how a lost device is reopened).
+pub(crate) fn retry_with_backoff<T>(
+    stop: &StopSignal,
+    retry: (Duration, Duration),
+    mut attempt: impl FnMut() -> Option<T>,
+) -> Option<T> {
+    let mut wait = retry.0;
+    while !stop.is_stopped() {
+        if let Some(v) = attempt() {
+            return Some(v);
+        }
+        sleep_unless(stop, wait);
+        wait = (wait * 2).min(retry.1);
+    }
+    None
 }
 
 /// A device that produces messages on its own thread.

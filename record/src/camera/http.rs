@@ -4,10 +4,11 @@
 //! fed to the [`MultipartParser`]. The TCP socket is the only part that touches the network.
 
 use std::io::{self, Read, Write};
-use std::net::{SocketAddr, TcpStream, ToSocketAddrs};
+use std::net::TcpStream;
 use std::time::Duration;
 
 use super::multipart::{MultipartParser, Part, PartError, boundary_of};
+use crate::net::connect_tcp;
 
 /// A parsed `http://host[:port]/path` URL.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -82,21 +83,7 @@ impl MjpegStream {
     /// No connection, no answer within `timeout`, a status other than 200, a content type that
     /// is not `multipart/x-mixed-replace` with a boundary, chunked transfer.
     pub fn connect(url: &HttpUrl, timeout: Duration, max_part: usize) -> io::Result<Self> {
-        let addrs: Vec<SocketAddr> = (url.host.as_str(), url.port).to_socket_addrs()?.collect();
-        let mut last = io::Error::new(io::ErrorKind::NotFound, "no address for the host");
-        let mut stream = None;
-        for a in addrs {
-            match TcpStream::connect_timeout(&a, timeout) {
-                Ok(s) => {
-                    stream = Some(s);
-                    break;
-                }
-                Err(e) => last = e,
-            }
-        }
-        let mut stream = stream.ok_or(last)?;
-        stream.set_nodelay(true)?;
-        stream.set_read_timeout(Some(timeout))?;
+        let mut stream = connect_tcp(&url.host, url.port, timeout, timeout)?;
         let host = if url.host.contains(':') {
             format!("[{}]:{}", url.host, url.port)
         } else {

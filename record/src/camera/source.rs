@@ -16,8 +16,9 @@ use ctr_formats::topics;
 
 use super::http::MjpegStream;
 use super::multipart::{Part, PartError};
+use crate::clock::DeviceOffset;
 use crate::error::{RecordError, Result};
-use crate::source::{ChannelSpec, FaultCounts, Publisher, Source, StopSignal};
+use crate::source::{ChannelSpec, FaultCounts, Publisher, Source, StopSignal, retry_with_backoff};
 
 /// A stream of multipart parts (the seam between the source and the network).
 pub trait FrameStream: Send {
@@ -90,21 +91,6 @@ fn parse_timestamp(text: &str) -> Option<u64> {
     secs.checked_mul(1_000_000_000)?.checked_add(nanos)
 }
 
-/// Maps the server's capture times onto the host clock, anchored at the first frame.
-#[derive(Debug, Clone, Copy)]
-struct StampMap {
-    offset_nanos: i128,
-}
-
-impl StampMap {
-    fn stamp(map: &mut Option<Self>, device_nanos: u64, host_nanos: u64) -> u64 {
-        let m = map.get_or_insert(Self {
-            offset_nanos: i128::from(host_nanos) - i128::from(device_nanos),
-        });
-        u64::try_from((i128::from(device_nanos) + m.offset_nanos).max(0)).unwrap_or(host_nanos)
-    }
-}
-
 impl<S: FrameStream, F: FnMut() -> io::Result<S> + Send> CameraSource<S, F> {
     /// Connects now, so an unreachable camera fails before the recording starts.
     ///
@@ -131,18 +117,8 @@ impl<S: FrameStream, F: FnMut() -> io::Result<S> + Send> CameraSource<S, F> {
 
     /// Reconnects until the stream opens or `stop`; waits with back-off between.
     fn reconnect(&mut self, stop: &StopSignal) -> Option<S> {
-        let mut wait = self.config.retry.0;
-        while !stop.is_stopped() {
-            if let Ok(s) = (self.open)() {
-                return Some(s);
-            }
-            let end = Instant::now() + wait;
-            while !stop.is_stopped() && Instant::now() < end {
-                std::thread::sleep(Duration::from_millis(20));
-            }
-            wait = (wait * 2).min(self.config.retry.1);
-        }
-        None
+        let open = &mut self.open;
+        retry_with_backoff(stop, self.config.retry, || open().ok())
     }
 
     /// Records from `stream` until it fails, stalls or `stop`; why it ended, if it failed.
@@ -153,7 +129,7 @@ impl<S: FrameStream, F: FnMut() -> io::Result<S> + Send> CameraSource<S, F> {
         stop: &StopSignal,
     ) -> Result<Option<String>> {
         let frame = format!("{}_optical", self.config.name);
-        let mut map: Option<StampMap> = None;
+        let mut map = DeviceOffset::default();
         let mut last_frame = Instant::now();
         while !stop.is_stopped() {
             let part = match stream.next_part() {
@@ -184,7 +160,7 @@ impl<S: FrameStream, F: FnMut() -> io::Result<S> + Send> CameraSource<S, F> {
             last_frame = Instant::now();
             let host = out.clock().log_time(0);
             let stamp = match part.header("x-timestamp").and_then(parse_timestamp) {
-                Some(device) => StampMap::stamp(&mut map, device, host),
+                Some(device) => map.map(device, host),
                 None => host,
             };
             let msg = CompressedImage {
@@ -269,8 +245,5 @@ mod tests {
         );
         assert_eq!(parse_timestamp("7"), Some(7_000_000_000));
         assert_eq!(parse_timestamp("x"), None);
-        let mut map = None;
-        assert_eq!(StampMap::stamp(&mut map, 10, 1000), 1000);
-        assert_eq!(StampMap::stamp(&mut map, 15, 2000), 1005);
     }
 }

@@ -11,16 +11,18 @@
 
 use std::collections::BTreeMap;
 use std::io::{self, Read};
-use std::net::{SocketAddr, TcpStream, ToSocketAddrs};
-use std::time::{Duration, Instant};
+use std::net::TcpStream;
+use std::time::Duration;
 
 use ctr_formats::events::EventKind;
 use ctr_formats::msgs::{CompressedImage, Header, Point, Pose, PoseStamped, Quaternion};
 use ctr_formats::topics;
 
 use super::message::{Content, IgtlError, IgtlReader, ImageContent, Message};
+use crate::clock::DeviceOffset;
 use crate::error::{RecordError, Result};
-use crate::source::{ChannelSpec, FaultCounts, Publisher, Source, StopSignal};
+use crate::net::connect_tcp;
+use crate::source::{ChannelSpec, FaultCounts, Publisher, Source, StopSignal, retry_with_backoff};
 
 /// An OpenIGTLink source's settings.
 #[derive(Debug, Clone, PartialEq)]
@@ -60,30 +62,22 @@ impl IgtlConfig {
 struct Connection {
     stream: TcpStream,
     reader: IgtlReader,
-    /// Host minus sender time, from the connection's first stamped message.
-    offset_nanos: Option<i128>,
+    /// The sender's clock on the host's, anchored at the connection's first stamped message.
+    clock: DeviceOffset,
 }
 
 fn connect(config: &IgtlConfig) -> io::Result<Connection> {
-    let addrs: Vec<SocketAddr> = (config.host.as_str(), config.port)
-        .to_socket_addrs()?
-        .collect();
-    let mut last = io::Error::new(io::ErrorKind::NotFound, "no address for the host");
-    for a in addrs {
-        match TcpStream::connect_timeout(&a, Duration::from_secs(2)) {
-            Ok(stream) => {
-                stream.set_read_timeout(Some(Duration::from_millis(100)))?;
-                stream.set_nodelay(true)?;
-                return Ok(Connection {
-                    stream,
-                    reader: IgtlReader::new(config.max_body),
-                    offset_nanos: None,
-                });
-            }
-            Err(e) => last = e,
-        }
-    }
-    Err(last)
+    let stream = connect_tcp(
+        &config.host,
+        config.port,
+        Duration::from_secs(2),
+        Duration::from_millis(100),
+    )?;
+    Ok(Connection {
+        stream,
+        reader: IgtlReader::new(config.max_body),
+        clock: DeviceOffset::default(),
+    })
 }
 
 /// The OpenIGTLink client as a source.
@@ -221,13 +215,10 @@ impl IgtlSource {
     }
 
     fn stamp(c: &mut Connection, m: &Message, host_nanos: u64) -> u64 {
-        let Some(sent) = m.header.timestamp_nanos else {
-            return host_nanos;
-        };
-        let offset = *c
-            .offset_nanos
-            .get_or_insert(i128::from(host_nanos) - i128::from(sent));
-        u64::try_from((i128::from(sent) + offset).max(0)).unwrap_or(host_nanos)
+        match m.header.timestamp_nanos {
+            Some(sent) => c.clock.map(sent, host_nanos),
+            None => host_nanos,
+        }
     }
 
     /// Records one message.
@@ -370,24 +361,19 @@ impl Source for IgtlSource {
         let mut connection = self.connection.take();
         while !stop.is_stopped() {
             let Some(mut c) = connection.take() else {
-                let mut wait = self.config.retry.0;
-                while !stop.is_stopped() {
-                    if let Ok(c) = connect(&self.config) {
+                let config = &self.config;
+                match retry_with_backoff(stop, config.retry, || connect(config).ok()) {
+                    Some(c) => {
                         out.session_event(
                             out.clock().log_time(0),
                             EventKind::DeviceBack,
                             "connected",
                         )?;
                         connection = Some(c);
-                        break;
+                        continue;
                     }
-                    let end = Instant::now() + wait;
-                    while !stop.is_stopped() && Instant::now() < end {
-                        std::thread::sleep(Duration::from_millis(20));
-                    }
-                    wait = (wait * 2).min(self.config.retry.1);
+                    None => break,
                 }
-                continue;
             };
             if let Some(why) = self.follow(&mut c, out, stop)? {
                 out.session_event(

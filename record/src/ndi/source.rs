@@ -21,7 +21,7 @@ use ctr_formats::msgs::{EmSample, Header, Point, Pose, PoseStamped, Quaternion};
 use super::tracker::{Faults, NdiError, Tracker, TrackerSettings, Transport};
 use super::tracking::{HandleState, TrackingFrame, port_status};
 use crate::error::{RecordError, Result};
-use crate::source::{ChannelSpec, FaultCounts, Publisher, Source, StopSignal};
+use crate::source::{ChannelSpec, FaultCounts, Publisher, Source, StopSignal, retry_with_backoff};
 
 /// A rigid transform `robot_from_em`: registered = rotation * tracker + translation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -198,20 +198,14 @@ impl<T: Transport, F: FnMut() -> io::Result<T> + Send> NdiSource<T, F> {
 
     /// Tries to reopen the tracker until it starts or `stop`; waits with back-off between.
     fn reconnect(&mut self, stop: &StopSignal) -> Option<Tracker<T>> {
-        let mut wait = self.config.retry.0;
-        while !stop.is_stopped() {
-            let started = (self.open)()
+        let (open, config) = (&mut self.open, &self.config);
+        retry_with_backoff(stop, config.retry, || {
+            let t = open()
                 .map_err(NdiError::Lost)
-                .and_then(|t| Tracker::start(t, self.config.tracker.clone()));
-            if let Ok(t) = started {
-                if check_tools(&self.config, t.handles()).is_ok() {
-                    return Some(t);
-                }
-            }
-            sleep_unless(stop, wait);
-            wait = (wait * 2).min(self.config.retry.1);
-        }
-        None
+                .and_then(|t| Tracker::start(t, config.tracker.clone()))
+                .ok()?;
+            check_tools(config, t.handles()).is_ok().then_some(t)
+        })
     }
 
     /// Writes one frame's samples and poses.
@@ -312,18 +306,6 @@ fn check_tools(config: &NdiConfig, handles: &[u8]) -> std::result::Result<(), St
         handles.len(),
         list.join(", ")
     ))
-}
-
-/// Sleeps `d`, waking early when `stop` is raised.
-fn sleep_unless(stop: &StopSignal, d: Duration) {
-    let end = Instant::now() + d;
-    while !stop.is_stopped() {
-        let now = Instant::now();
-        if now >= end {
-            return;
-        }
-        std::thread::sleep((end - now).min(Duration::from_millis(50)));
-    }
 }
 
 impl<T: Transport, F: FnMut() -> io::Result<T> + Send> Source for NdiSource<T, F> {

@@ -6,6 +6,7 @@
 //! ROS 2 node would hand `ros2 bag`. RustDDS does not pass the header's options on; they are
 //! written as 0 (in XCDR1 they only count trailing padding, which readers ignore).
 
+use std::convert::Infallible;
 use std::io;
 use std::net::IpAddr;
 use std::time::Duration;
@@ -119,18 +120,6 @@ pub struct RawSample {
 /// Keeps payloads as bytes (RustDDS's decoding seam).
 #[derive(Debug, Clone, Copy)]
 pub struct RawAdapter;
-
-/// Keeping bytes cannot fail.
-#[derive(Debug)]
-pub enum Infallible {}
-
-impl std::fmt::Display for Infallible {
-    fn fmt(&self, _: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match *self {}
-    }
-}
-
-impl std::error::Error for Infallible {}
 
 impl<'de> Decode<'de, RawSample> for RawAdapter {
     type Error = Infallible;
