@@ -492,13 +492,19 @@ pub type PtyServer = (
     thread::JoinHandle<()>,
 );
 
-/// Serves `fake` on a new pseudo-terminal's master side, reading the host's rate from the
-/// line's settings (a pty carries no break: the fake starts at its power-on rate).
-pub fn serve_on_pty(fake: FakeAurora) -> PtyServer {
+/// A new pseudo-terminal: its master side and the path of its slave side.
+pub fn open_pty() -> (OwnedFd, PathBuf) {
     let master: OwnedFd = openpt(OpenptFlags::RDWR | OpenptFlags::NOCTTY).unwrap();
     grantpt(&master).unwrap();
     unlockpt(&master).unwrap();
     let path = PathBuf::from(ptsname(&master, Vec::new()).unwrap().into_string().unwrap());
+    (master, path)
+}
+
+/// Serves `fake` on a new pseudo-terminal's master side, reading the host's rate from the
+/// line's settings (a pty carries no break: the fake starts at its power-on rate).
+pub fn serve_on_pty(fake: FakeAurora) -> PtyServer {
+    let (master, path) = open_pty();
     let fake = Arc::new(Mutex::new(fake));
     let stop = Arc::new(AtomicBool::new(false));
     let (f, s) = (Arc::clone(&fake), Arc::clone(&stop));

@@ -7,6 +7,7 @@
 
 use std::collections::VecDeque;
 use std::io;
+use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -18,7 +19,7 @@ use ctr_record::ros2::qos::Offered;
 use ctr_record::ros2::{
     Bus, Offer, ReaderQos, Received, Ros2Config, Ros2Source, Ros2Topic, Ros2Type,
 };
-use ctr_record::{Clock, PipelineSettings, Recorder, StopSignal};
+use ctr_record::{Clock, FaultCounts, PipelineSettings, Recorder, StopSignal};
 
 /// One `wait` of the scripted bus: the offers it shows from then on (None: unchanged) and the
 /// samples it delivers, by DDS topic.
@@ -72,6 +73,32 @@ impl Bus for ScriptedBus {
     fn take(&mut self, reader: usize) -> io::Result<Option<Received>> {
         Ok(self.0.lock().unwrap().pending[reader].pop_front())
     }
+}
+
+/// Records a source for `config` on the scripted bus until the script is played out; the
+/// file (in its temporary folder) and the source's fault counts.
+fn record_script(
+    config: Ros2Config,
+    shared: &Arc<Mutex<Script>>,
+) -> (tempfile::TempDir, PathBuf, FaultCounts) {
+    let source = Ros2Source::new(config, ScriptedBus(Arc::clone(shared))).unwrap();
+    let faults = source.fault_counter();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ros2.mcap");
+    let mut rec = Recorder::create(&path, PipelineSettings::default(), Clock::wall()).unwrap();
+    rec.add_session_events().unwrap();
+    rec.add_source(Box::new(source)).unwrap();
+    let stop = StopSignal::new();
+    let (s, watched) = (stop.clone(), Arc::clone(shared));
+    let watcher = std::thread::spawn(move || {
+        while !watched.lock().unwrap().done {
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        s.stop();
+    });
+    rec.run(&stop, |_| {}).unwrap();
+    watcher.join().unwrap();
+    (dir, path, faults)
 }
 
 fn offer(topic: &str, ty: &str, reliable: bool, writer: &str) -> Offer {
@@ -177,22 +204,7 @@ fn the_source_follows_its_publishers_and_counts_what_is_not_data() {
         ],
     );
     config.rescan = Duration::from_millis(5);
-    let source = Ros2Source::new(config, ScriptedBus(Arc::clone(&shared))).unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("ros2.mcap");
-    let mut rec = Recorder::create(&path, PipelineSettings::default(), Clock::wall()).unwrap();
-    rec.add_session_events().unwrap();
-    rec.add_source(Box::new(source)).unwrap();
-    let stop = StopSignal::new();
-    let (s, watched) = (stop.clone(), Arc::clone(&shared));
-    let watcher = std::thread::spawn(move || {
-        while !watched.lock().unwrap().done {
-            std::thread::sleep(Duration::from_millis(2));
-        }
-        s.stop();
-    });
-    rec.run(&stop, |_| {}).unwrap();
-    watcher.join().unwrap();
+    let (_dir, path, _) = record_script(config, &shared);
 
     let script = shared.lock().unwrap();
     // One reader per topic, best-effort for the points (one publisher offers no more).
@@ -264,27 +276,7 @@ fn a_best_effort_publisher_after_a_reliable_reader_is_counted() {
         }],
     );
     config.rescan = Duration::from_millis(2);
-    let source = Ros2Source::new(config, ScriptedBus(Arc::clone(&shared))).unwrap();
-    let faults = source.fault_counter();
-    let dir = tempfile::tempdir().unwrap();
-    let mut rec = Recorder::create(
-        &dir.path().join("f.mcap"),
-        PipelineSettings::default(),
-        Clock::wall(),
-    )
-    .unwrap();
-    rec.add_session_events().unwrap();
-    rec.add_source(Box::new(source)).unwrap();
-    let stop = StopSignal::new();
-    let (s, watched) = (stop.clone(), Arc::clone(&shared));
-    let watcher = std::thread::spawn(move || {
-        while !watched.lock().unwrap().done {
-            std::thread::sleep(Duration::from_millis(2));
-        }
-        s.stop();
-    });
-    rec.run(&stop, |_| {}).unwrap();
-    watcher.join().unwrap();
+    let (_dir, _, faults) = record_script(config, &shared);
     assert!(shared.lock().unwrap().subscribed[0].2.reliable);
     assert_eq!(faults.get("qos_unmatched"), 1);
 }
@@ -354,22 +346,7 @@ fn presses_of_the_marking_button_write_the_next_phase() {
         sequence: vec![EventKind::NavigationStart, EventKind::ManipulationStart],
         log: log.clone(),
     });
-    let source = Ros2Source::new(config, ScriptedBus(Arc::clone(&shared))).unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("b.mcap");
-    let mut rec = Recorder::create(&path, PipelineSettings::default(), Clock::wall()).unwrap();
-    rec.add_session_events().unwrap();
-    rec.add_source(Box::new(source)).unwrap();
-    let stop = StopSignal::new();
-    let (s, watched) = (stop.clone(), Arc::clone(&shared));
-    let watcher = std::thread::spawn(move || {
-        while !watched.lock().unwrap().done {
-            std::thread::sleep(Duration::from_millis(2));
-        }
-        s.stop();
-    });
-    rec.run(&stop, |_| {}).unwrap();
-    watcher.join().unwrap();
+    let (_dir, path, _) = record_script(config, &shared);
     let reader = SessionReader::open(&path).unwrap();
     // Every button sample is recorded; three presses, two events in the sequence.
     assert_eq!(

@@ -159,16 +159,22 @@ pub fn topic_counts(report: &Value) -> BTreeMap<String, u64> {
         .unwrap_or_default()
 }
 
+/// A command that runs `tests/py/<script>` with the reference interpreter (add its
+/// arguments, then run or spawn it); `Err` when there is no interpreter.
+pub fn script_command(script: &str) -> Result<Command, String> {
+    let python = reference_python()?;
+    let mut cmd = python_command(&python);
+    cmd.arg(py_dir().join(script));
+    Ok(cmd)
+}
+
 /// Run `tests/py/<script> args...` with the reference interpreter; returns its output whatever
 /// its exit status (`Err` only when it cannot be started).
 pub fn run_script(script: &str, args: &[&OsStr]) -> Result<Output, String> {
-    let python = reference_python()?;
-    let path = py_dir().join(script);
-    python_command(&python)
-        .arg(&path)
+    script_command(script)?
         .args(args)
         .output()
-        .map_err(|e| format!("cannot run {} {}: {e}", python.display(), path.display()))
+        .map_err(|e| format!("cannot run tests/py/{script}: {e}"))
 }
 
 /// A command for `python` that ignores the caller's PYTHONPATH/PYTHONHOME and leaves no

@@ -3,10 +3,8 @@
 //! 2 (with metadata) and IMAGE (uint8 2D, big-endian int16 3D), every CRC-64 checked and every
 //! value as packed.
 
-use std::process::Command;
-
 use ctr_record::igtl::{Content, IgtlReader};
-use ctr_tests::python::{py_dir, reference_python};
+use ctr_tests::python::run_script;
 use ctr_tests::scratch_dir;
 use serde_json::Value;
 
@@ -15,13 +13,7 @@ fn pyigtl_messages_read_as_they_were_packed() {
     let _cpu = ctr_tests::shared_cpu();
     let dir = scratch_dir("igtl_peer");
     let bin = dir.join("messages.bin");
-    let python = reference_python().unwrap_or_else(|e| panic!("{e}"));
-    let out = Command::new(python)
-        .arg(py_dir().join("igtl_vectors.py"))
-        .arg(&bin)
-        .env("PYTHONDONTWRITEBYTECODE", "1")
-        .output()
-        .unwrap();
+    let out = run_script("igtl_vectors.py", &[bin.as_os_str()]).unwrap_or_else(|e| panic!("{e}"));
     assert!(
         out.status.success(),
         "{}",

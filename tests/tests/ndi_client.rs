@@ -7,10 +7,9 @@
 //! VER, BX and TX frames, CRCs) is what says the fake speaks the protocol. What ndicapi reads
 //! must equal what the fake sent.
 
-use std::process::Command;
 use std::sync::atomic::Ordering;
 
-use ctr_tests::python::{py_dir, reference_python};
+use ctr_tests::python::script_command;
 use serde_json::Value;
 
 use crate::ndi_fake::{FakeAurora, serve_on_pty};
@@ -22,13 +21,11 @@ type Sent = (
 );
 
 fn run_client(fake: FakeAurora, mode: &str, polls: usize) -> (Value, Sent) {
-    let python = reference_python().unwrap_or_else(|e| panic!("{e}"));
+    let mut client = script_command("ndicapi_client.py").unwrap_or_else(|e| panic!("{e}"));
     let (port, fake, stop, server) = serve_on_pty(fake);
-    let out = Command::new(python)
-        .arg(py_dir().join("ndicapi_client.py"))
+    let out = client
         .arg(&port)
         .args([polls.to_string(), mode.to_owned()])
-        .env("PYTHONDONTWRITEBYTECODE", "1")
         .output()
         .unwrap();
     stop.store(true, Ordering::SeqCst);

@@ -11,7 +11,7 @@ use std::time::Duration;
 
 use ctr_formats::SessionReader;
 use ctr_formats::msgs::{CompressedImage, PoseStamped, SessionEvent};
-use ctr_tests::python::{py_dir, reference_python};
+use ctr_tests::python::script_command;
 use ctr_tests::{binary, scratch_dir, stderr};
 use serde_json::Value;
 
@@ -41,16 +41,14 @@ fn rotation(q: [f64; 4]) -> [[f64; 3]; 3] {
 fn pyigtl_transforms_and_images_are_recorded_as_sent_and_the_bad_ones_counted() {
     let _cpu = ctr_tests::shared_cpu();
     let dir = scratch_dir("record_igtl");
-    let python = reference_python().unwrap_or_else(|e| panic!("{e}"));
     let port = TcpListener::bind("127.0.0.1:0")
         .unwrap()
         .local_addr()
         .unwrap()
         .port();
-    let server = Command::new(python)
-        .arg(py_dir().join("igtl_server.py"))
+    let server = script_command("igtl_server.py")
+        .unwrap_or_else(|e| panic!("{e}"))
         .args([port.to_string(), "2".into()])
-        .env("PYTHONDONTWRITEBYTECODE", "1")
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()

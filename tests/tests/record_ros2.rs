@@ -14,7 +14,7 @@ use ctr_formats::SessionReader;
 use ctr_formats::msgs::{
     EmSample, Header, JointState, OmniState, Point, Pose, Quaternion, Time, Vector3,
 };
-use ctr_tests::python::{assert_readers_decode_all, py_dir, reference_python};
+use ctr_tests::python::{assert_readers_decode_all, reference_python, script_command};
 use ctr_tests::{binary, run, scratch_dir, stderr};
 use serde_json::Value;
 
@@ -136,12 +136,10 @@ fn python() -> std::path::PathBuf {
 
 /// The Cyclone DDS peer on `domain` for `seconds`, started.
 fn spawn_peer(domain: u32, seconds: u32, extra: &[&str]) -> Child {
-    Command::new(python())
-        .arg(py_dir().join("ros2_peer.py"))
+    script_command("ros2_peer.py")
+        .unwrap_or_else(|e| panic!("{e}"))
         .args([domain.to_string(), seconds.to_string()])
         .args(extra)
-        .env_remove("PYTHONPATH")
-        .env("PYTHONDONTWRITEBYTECODE", "1")
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()

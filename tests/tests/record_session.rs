@@ -124,11 +124,7 @@ fn a_bad_config_or_an_unreachable_device_fails_before_any_file() {
 
 /// A terminal for the recorder's standard input: the test types on the master side.
 fn terminal() -> (std::os::fd::OwnedFd, std::fs::File) {
-    use rustix::pty::{OpenptFlags, grantpt, openpt, ptsname, unlockpt};
-    let master = openpt(OpenptFlags::RDWR | OpenptFlags::NOCTTY).unwrap();
-    grantpt(&master).unwrap();
-    unlockpt(&master).unwrap();
-    let path = ptsname(&master, Vec::new()).unwrap().into_string().unwrap();
+    let (master, path) = crate::ndi_fake::open_pty();
     let slave = std::fs::OpenOptions::new()
         .read(true)
         .write(true)
