@@ -91,16 +91,47 @@ pub struct Ros2SourceConfig {
     pub domain_id: Option<u32>,
 }
 
-/// A camera (`kind = "camera"`): MJPEG over HTTP.
+/// Where a camera's frames come from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CameraInput {
+    /// MJPEG over HTTP (`url = "http://..."`).
+    Http {
+        /// The stream's URL.
+        url: String,
+    },
+    /// A V4L2 device (`device = "/dev/video0"`, feature `v4l2`), with the format asked for
+    /// (`width`, `height`, `fps`; the camera's current ones where absent).
+    V4l2 {
+        /// The device file.
+        device: PathBuf,
+        /// The request.
+        request: crate::camera::v4l2::FormatRequest,
+    },
+}
+
+impl CameraInput {
+    /// The URL or the device file, for messages.
+    pub fn address(&self) -> String {
+        match self {
+            Self::Http { url } => url.clone(),
+            Self::V4l2 { device, .. } => device.display().to_string(),
+        }
+    }
+}
+
+/// A camera (`kind = "camera"`): MJPEG over HTTP or from a V4L2 device.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CameraSourceConfig {
     /// The camera's name: topics `/<name>/image/compressed`.
     pub name: String,
-    /// The stream's `http://` URL.
-    pub url: String,
+    /// Its stream.
+    pub input: CameraInput,
     /// A ROS camera_info YAML file (relative to the config's folder), written to
     /// `/<name>/camera_info`.
     pub intrinsics: Option<PathBuf>,
+    /// A calibration file (`ctr-analyze calibrate --save`; relative to the config's folder),
+    /// written to `/<name>/calibration`.
+    pub calibration: Option<PathBuf>,
 }
 
 /// An OpenIGTLink server (`kind = "igtl"`): PLUS Server, 3D Slicer.
@@ -513,23 +544,64 @@ fn source(path: &Path, index: usize, t: &Table) -> Result<SourceConfig> {
             if !topic_name(&name) {
                 return Err(f.bad("name", format!("{name:?}: letters, digits and _ only")));
             }
-            for (key, what) in [
-                ("device", "V4L2 capture (device = ...)"),
-                ("width", "V4L2 format requests (width, height, fps)"),
-                ("height", "V4L2 format requests (width, height, fps)"),
-                ("fps", "V4L2 format requests (width, height, fps)"),
-            ] {
-                if f.get(key).is_some() {
-                    return Err(f.bad(key, format!("{what} is not built yet; use url")));
-                }
+            let url = f.string("url")?;
+            let device = f.string("device")?;
+            let mut size = [None; 2];
+            for (k, key) in ["width", "height"].into_iter().enumerate() {
+                size[k] = match f.number(key)? {
+                    None => None,
+                    Some(v) if v.fract() == 0.0 && (1.0..=16384.0).contains(&v) => Some(v as u32),
+                    Some(v) => return Err(f.bad(key, format!("{v}: must be 1 to 16384 px"))),
+                };
             }
-            let url = f.required("url")?;
-            crate::camera::HttpUrl::parse(&url).map_err(|e| f.bad("url", e))?;
+            let fps = match f.number("fps")? {
+                None => None,
+                Some(v) if v.fract() == 0.0 && (1.0..=1000.0).contains(&v) => Some(v as u32),
+                Some(v) => return Err(f.bad("fps", format!("{v}: must be a whole 1 to 1000"))),
+            };
+            let input = match (url, device) {
+                (Some(_), Some(_)) => {
+                    return Err(f.bad("device", "give url or device, not both"));
+                }
+                (None, None) => {
+                    return Err(f.bad(
+                        "url",
+                        "is missing (url = \"http://...\" for MJPEG over HTTP, or device = \
+                         \"/dev/videoN\" for V4L2)",
+                    ));
+                }
+                (Some(url), None) => {
+                    for key in ["width", "height", "fps"] {
+                        if f.table.contains_key(key) {
+                            return Err(f.bad(
+                                key,
+                                "is a V4L2 format request (device = ...); an HTTP stream \
+                                 is set up in its server",
+                            ));
+                        }
+                    }
+                    crate::camera::HttpUrl::parse(&url).map_err(|e| f.bad("url", e))?;
+                    CameraInput::Http { url }
+                }
+                (None, Some(device)) => {
+                    let size = match size {
+                        [Some(w), Some(h)] => Some((w, h)),
+                        [None, None] => None,
+                        _ => return Err(f.bad("width", "give width and height together")),
+                    };
+                    CameraInput::V4l2 {
+                        device: PathBuf::from(device),
+                        request: crate::camera::v4l2::FormatRequest { size, fps },
+                    }
+                }
+            };
             let intrinsics = f.string("intrinsics")?.map(PathBuf::from);
+            let calibration = f.string("calibration")?.map(PathBuf::from);
             SourceConfig::Camera(CameraSourceConfig {
                 name,
-                url,
+                input,
                 intrinsics,
+                calibration,
             })
         }
         "igtl" => {

@@ -13,12 +13,14 @@ use ctr_formats::msgs::{Header, Quaternion, TfMessage, Transform, TransformStamp
 use ctr_formats::{SessionMetadata, WriteSettings, topics};
 use ctr_robot::TubeSet;
 
+use crate::camera::calibration::parse_calibration;
 use crate::camera::intrinsics::parse_camera_info;
+use crate::camera::v4l2::{self, Format, FormatRequest, V4l2Config, V4l2Source};
 use crate::camera::{CameraConfig, CameraSource, HttpUrl, MjpegStream};
 use crate::clock::{Clock, system_now_nanos};
 use crate::error::{RecordError, Result};
 use crate::igtl::{IgtlConfig, IgtlSource};
-use crate::lab::{LabConfig, SourceConfig};
+use crate::lab::{CameraInput, CameraSourceConfig, LabConfig, SourceConfig};
 use crate::marks::{ButtonMarks, KeyboardMarks, MarkLog};
 use crate::ndi::{NdiConfig, NdiSource, SerialPort};
 use crate::pipeline::{PipelineSettings, Recorder, RecordingReport, Snapshot};
@@ -59,6 +61,8 @@ pub struct LabSession {
     duration: Option<Duration>,
     sources: Vec<Box<dyn Source>>,
     marks: MarkLog,
+    /// What negotiated devices set up, by source name.
+    devices: BTreeMap<String, String>,
 }
 
 impl std::fmt::Debug for LabSession {
@@ -126,40 +130,41 @@ impl LabSession {
             })?;
             sources.push(Box::new(source));
         }
+        let mut devices = BTreeMap::new();
         for (i, s) in config.sources.iter().enumerate() {
             let SourceConfig::Camera(c) = s else {
                 continue;
             };
-            let url = HttpUrl::parse(&c.url).map_err(|e| bad_source(&config, i, ".url", e))?;
-            let mut camera = CameraConfig::new(&c.name);
-            if let Some(file) = &c.intrinsics {
-                let path = relative_to(&config.path, file);
-                let text = std::fs::read_to_string(&path).map_err(|e| {
-                    bad_source(
-                        &config,
-                        i,
-                        ".intrinsics",
-                        format!("{}: {e}", path.display()),
-                    )
-                })?;
-                let info = parse_camera_info(&text).map_err(|e| {
-                    bad_source(
-                        &config,
-                        i,
-                        ".intrinsics",
-                        format!("{}: {e}", path.display()),
-                    )
-                })?;
-                camera.camera_info = Some(info);
-            }
-            let source = CameraSource::connect(camera, move || {
-                MjpegStream::connect(&url, CAMERA_TIMEOUT, MAX_FRAME_BYTES)
-            })
-            .map_err(|e| {
-                let why = format!("{} ({}): {}", c.name, c.url, reason_of(e));
+            let camera = camera_config(&config, i, c)?;
+            let failed = |e: RecordError| {
+                let why = format!("{} ({}): {}", c.name, c.input.address(), reason_of(e));
                 bad_source(&config, i, "", why)
-            })?;
-            sources.push(Box::new(source));
+            };
+            match &c.input {
+                CameraInput::Http { url } => {
+                    let url = HttpUrl::parse(url).map_err(|e| bad_source(&config, i, ".url", e))?;
+                    let source = CameraSource::connect(camera, move || {
+                        MjpegStream::connect(&url, CAMERA_TIMEOUT, MAX_FRAME_BYTES)
+                    })
+                    .map_err(failed)?;
+                    sources.push(Box::new(source));
+                }
+                CameraInput::V4l2 { device, request } => {
+                    let v4l2 = V4l2Config {
+                        camera,
+                        request: *request,
+                        buffers: v4l2::DEFAULT_BUFFERS,
+                    };
+                    let path = device.clone();
+                    let source = V4l2Source::connect(v4l2, move || v4l2::open_device(&path))
+                        .map_err(failed)?;
+                    if let (Some(name), Some(format)) = (source.describe(), source.format()) {
+                        devices
+                            .insert(c.name.clone(), describe_negotiated(&name, &format, request));
+                    }
+                    sources.push(Box::new(source));
+                }
+            }
         }
         for (i, s) in config.sources.iter().enumerate() {
             let SourceConfig::Igtl(g) = s else {
@@ -190,7 +195,15 @@ impl LabSession {
             duration,
             sources,
             marks,
+            devices,
         })
+    }
+
+    /// What each device that negotiates its format set up (`cam_yz` → `/dev/video0 (HD USB
+    /// Camera): MJPG 1920x1080 at 30.000 fps`), to show before recording; also in the file's
+    /// `devices` metadata record.
+    pub fn device_notes(&self) -> &BTreeMap<String, String> {
+        &self.devices
     }
 
     /// The keys and what they mark, for the status line (`None` without keyboard marks).
@@ -241,6 +254,9 @@ impl LabSession {
             ctr_formats::SESSION_METADATA,
             &self.metadata(start_nanos).to_entries(),
         )?;
+        if !self.devices.is_empty() {
+            recorder.write_metadata("devices", &self.devices)?;
+        }
         recorder.attach(
             "LAB.toml",
             "application/toml",
@@ -413,5 +429,79 @@ impl Source for StaticTf {
             .collect();
         out.publish(0, self.stamp_nanos, &TfMessage { transforms })?;
         Ok(())
+    }
+}
+
+/// A camera source's common settings from its config: the intrinsics and calibration files
+/// read and checked (errors name the key and the file).
+fn camera_config(config: &LabConfig, i: usize, c: &CameraSourceConfig) -> Result<CameraConfig> {
+    let mut camera = CameraConfig::new(&c.name);
+    let read = |key: &str, file: &Path| {
+        let path = relative_to(&config.path, file);
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| bad_source(config, i, key, format!("{}: {e}", path.display())))?;
+        Ok::<_, RecordError>((path, text))
+    };
+    if let Some(file) = &c.intrinsics {
+        let (path, text) = read(".intrinsics", file)?;
+        let info = parse_camera_info(&text).map_err(|e| {
+            bad_source(config, i, ".intrinsics", format!("{}: {e}", path.display()))
+        })?;
+        camera.camera_info = Some(info);
+    }
+    if let Some(file) = &c.calibration {
+        let (path, text) = read(".calibration", file)?;
+        let calibration = parse_calibration(&text, &c.name).map_err(|e| {
+            bad_source(
+                config,
+                i,
+                ".calibration",
+                format!("{}: {e}", path.display()),
+            )
+        })?;
+        if let Some(info) = &camera.camera_info
+            && (info.width, info.height) != (calibration.width, calibration.height)
+        {
+            return Err(bad_source(
+                config,
+                i,
+                ".calibration",
+                format!(
+                    "{}: for {}x{} images, the intrinsics for {}x{}",
+                    path.display(),
+                    calibration.width,
+                    calibration.height,
+                    info.width,
+                    info.height
+                ),
+            ));
+        }
+        camera.calibration = Some(calibration);
+    }
+    Ok(camera)
+}
+
+/// `name: MJPG 1280x720 at 30.000 fps`, and what was asked for where the driver chose otherwise.
+fn describe_negotiated(name: &str, format: &Format, request: &FormatRequest) -> String {
+    let mut asked = Vec::new();
+    if let Some((w, h)) = request.size
+        && (w, h) != (format.width, format.height)
+    {
+        asked.push(format!("{w}x{h}"));
+    }
+    if let Some(fps) = request.fps
+        && format
+            .fps()
+            .is_none_or(|f| (f - f64::from(fps)).abs() > 0.01)
+    {
+        asked.push(format!("{fps} fps"));
+    }
+    if asked.is_empty() {
+        format!("{name}: {format}")
+    } else {
+        format!(
+            "{name}: {format} (asked for {}; the camera chose)",
+            asked.join(" at ")
+        )
     }
 }

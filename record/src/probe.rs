@@ -99,7 +99,12 @@ pub fn probe(config: Option<&LabConfig>, wait: Duration) -> ProbeReport {
             for (i, s) in config.sources.iter().enumerate() {
                 let mut v = match s {
                     crate::lab::SourceConfig::Ndi(n) => probe_ndi(n),
-                    crate::lab::SourceConfig::Camera(c) => probe_camera(&c.name, &c.url, wait),
+                    crate::lab::SourceConfig::Camera(c) => match &c.input {
+                        crate::lab::CameraInput::Http { url } => probe_camera(&c.name, url, wait),
+                        crate::lab::CameraInput::V4l2 { device, request } => {
+                            probe_v4l2(&c.name, device, request, wait)
+                        }
+                    },
                     crate::lab::SourceConfig::Igtl(g) => {
                         let c = crate::igtl::IgtlConfig::new(&g.name, &g.host, g.port);
                         let (ok, line) = match crate::igtl::IgtlSource::connect(c) {
@@ -145,6 +150,58 @@ pub fn probe(config: Option<&LabConfig>, wait: Duration) -> ProbeReport {
         serial_ports: serial_ports(),
         verdicts,
     }
+}
+
+/// Opens the V4L2 camera `device`, negotiates `request` and waits up to `wait` (at least 2 s)
+/// for one complete JPEG frame; the format the driver chose.
+pub fn probe_v4l2(
+    name: &str,
+    device: &Path,
+    request: &crate::camera::v4l2::FormatRequest,
+    wait: Duration,
+) -> Verdict {
+    use crate::camera::v4l2::CaptureDevice;
+    let source = format!("camera {name} ({})", device.display());
+    let fail = |why: String| Verdict {
+        source: source.clone(),
+        ok: false,
+        lines: vec![why],
+    };
+    let mut dev = match crate::camera::v4l2::open_device(device) {
+        Ok(d) => d,
+        Err(e) => return fail(e.to_string()),
+    };
+    let format = match dev.negotiate(request) {
+        Ok(f) => f,
+        Err(e) => return fail(format!("format negotiation failed: {e}")),
+    };
+    if !format.fourcc.is_jpeg() {
+        return fail(format!("gives {format} when asked for MJPEG"));
+    }
+    if let Err(e) = dev.start(crate::camera::v4l2::DEFAULT_BUFFERS) {
+        return fail(format!("cannot stream: {e}"));
+    }
+    let start = Instant::now();
+    while start.elapsed() < wait.max(Duration::from_secs(2)) {
+        match dev.next_frame(Duration::from_millis(200)) {
+            Err(e) => return fail(format!("capture failed: {e}")),
+            Ok(Some(f)) if crate::camera::multipart::is_complete_jpeg(&f.data) => {
+                return Verdict {
+                    source,
+                    ok: true,
+                    lines: vec![format!(
+                        "{}: {format}; a frame of {} kB (sequence {}) after {:.2} s",
+                        dev.describe(),
+                        f.data.len() / 1000,
+                        f.meta.sequence,
+                        start.elapsed().as_secs_f64()
+                    )],
+                };
+            }
+            Ok(_) => {}
+        }
+    }
+    fail(format!("{format}, but no complete frame came"))
 }
 
 /// Connects to an MJPEG camera and waits up to `wait` (at least 2 s) for a complete frame.

@@ -282,8 +282,13 @@ impl Publisher {
     /// Count a message the device lost before it reached the recorder (e.g. a frame the
     /// camera could not deliver in time).
     pub fn count_drop(&self, index: usize) {
+        self.count_drops(index, 1);
+    }
+
+    /// Count `n` messages the device lost (a camera driver's sequence numbers skipping `n`).
+    pub fn count_drops(&self, index: usize, n: u64) {
         if let Some(c) = self.counters.get(index) {
-            bump(&c.dropped, 1);
+            bump(&c.dropped, n);
         }
     }
 

@@ -4,7 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use ctr_formats::events::EventKind;
-use ctr_record::lab::{LabConfig, SourceConfig};
+use ctr_record::camera::v4l2::FormatRequest;
+use ctr_record::lab::{CameraInput, LabConfig, SourceConfig};
 use ctr_record::marks::Button;
 use ctr_record::ndi::{Baud, ReplyChoice};
 
@@ -30,7 +31,7 @@ fn the_example_parses_to_what_it_says() {
     assert_eq!(
         (
             cam.name.as_str(),
-            cam.url.as_str(),
+            cam.input.address().as_str(),
             cam.intrinsics.as_deref()
         ),
         ("cam_yz", "http://127.0.0.1:8080/?action=stream", None)
@@ -225,11 +226,50 @@ fn camera_mistakes_are_named() {
         e.contains("source[3].url") && e.contains("only http://"),
         "{e}"
     );
-    let e = error(&cam("device = \"/dev/video0\""));
-    assert!(
-        e.contains("source[3].device") && e.contains("not built yet"),
-        "{e}"
+    // V4L2: the format request is checked here; the device only when the session starts.
+    let c = LabConfig::parse(
+        &cam("device = \"/dev/video2\"\nwidth = 1920\nheight = 1080\nfps = 30"),
+        Path::new("LAB.toml"),
+    )
+    .unwrap();
+    let SourceConfig::Camera(v) = &c.sources[2] else {
+        panic!("{:?}", c.sources[2])
+    };
+    assert_eq!(
+        v.input,
+        CameraInput::V4l2 {
+            device: "/dev/video2".into(),
+            request: FormatRequest {
+                size: Some((1920, 1080)),
+                fps: Some(30)
+            }
+        }
     );
+    for (extra, want) in [
+        (
+            "device = \"/dev/video0\"\nurl = \"http://127.0.0.1/\"",
+            "source[3].device: give url or device, not both",
+        ),
+        (
+            "device = \"/dev/video0\"\nwidth = 640",
+            "source[3].width: give width and height together",
+        ),
+        (
+            "device = \"/dev/video0\"\nfps = 29.97",
+            "source[3].fps: 29.97: must be a whole",
+        ),
+        (
+            "url = \"http://127.0.0.1/\"\nfps = 30",
+            "source[3].fps: is a V4L2 format request",
+        ),
+        (
+            "url = \"http://127.0.0.1/\"\ncalibration = 3",
+            "source[3].calibration: must be a string",
+        ),
+    ] {
+        let e = error(&cam(extra));
+        assert!(e.contains(want), "{extra}: {e}");
+    }
     let e = error(&cam(""));
     assert!(e.contains("source[3].url: is missing"), "{e}");
     let e = error(&format!(

@@ -15,3 +15,4 @@ mod ndi_pty;
 mod ndi_source;
 mod pipeline;
 mod ros2_source;
+mod v4l2_source;

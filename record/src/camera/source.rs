@@ -5,13 +5,15 @@
 //! when the part arrived; `log_time` is the host's. A part that is not a complete JPEG, or that
 //! is too large, is counted and skipped. A dropped connection, or no frame for a while, is a
 //! `device_lost` event; the source reconnects with back-off and writes `device_back`. Given
-//! the camera's intrinsics, it writes `/<name>/camera_info` once at the start.
+//! the camera's intrinsics, it writes `/<name>/camera_info` once at the start, and given its
+//! calibration (the projection from the robot frame), `/<name>/calibration`; both as every
+//! camera source does ([`camera_channels`], [`publish_camera_info`]).
 
 use std::io;
 use std::time::{Duration, Instant};
 
 use ctr_formats::events::EventKind;
-use ctr_formats::msgs::{CameraInfo, CompressedImage, Header};
+use ctr_formats::msgs::{CameraCalibration, CameraInfo, CompressedImage, Header};
 use ctr_formats::topics;
 
 use super::http::MjpegStream;
@@ -47,6 +49,8 @@ pub struct CameraConfig {
     pub retry: (Duration, Duration),
     /// Its intrinsics, written once to `/<name>/camera_info` when the recording starts.
     pub camera_info: Option<CameraInfo>,
+    /// Its calibration, written once to `/<name>/calibration` when the recording starts.
+    pub calibration: Option<CameraCalibration>,
 }
 
 impl CameraConfig {
@@ -58,8 +62,55 @@ impl CameraConfig {
             lost_after: Duration::from_secs(2),
             retry: (Duration::from_millis(500), Duration::from_secs(8)),
             camera_info: None,
+            calibration: None,
         }
     }
+}
+
+/// A camera's channels: its images, then its intrinsics and its calibration when known.
+pub(crate) fn camera_channels(config: &CameraConfig) -> Vec<ChannelSpec> {
+    let mut c = vec![ChannelSpec::of::<CompressedImage>(
+        &topics::camera_image_topic(&config.name),
+    )];
+    if config.camera_info.is_some() {
+        c.push(ChannelSpec::of::<CameraInfo>(&topics::camera_info_topic(
+            &config.name,
+        )));
+    }
+    if config.calibration.is_some() {
+        c.push(ChannelSpec::of::<CameraCalibration>(
+            &topics::camera_calibration_topic(&config.name),
+        ));
+    }
+    c
+}
+
+/// Writes the intrinsics and the calibration the camera was configured with (the channels of
+/// [`camera_channels`] after the images), stamped now.
+///
+/// # Errors
+///
+/// Encoding failed.
+pub(crate) fn publish_camera_info(config: &CameraConfig, out: &mut Publisher) -> Result<()> {
+    let stamp = out.clock().log_time(0);
+    let mut index = 1;
+    if let Some(info) = &config.camera_info {
+        let msg = CameraInfo {
+            header: Header::new(stamp, &format!("{}_optical", config.name)),
+            ..info.clone()
+        };
+        out.publish(index, stamp, &msg)?;
+        index += 1;
+    }
+    if let Some(calibration) = &config.calibration {
+        let msg = CameraCalibration {
+            header: Header::new(stamp, "robot"),
+            camera: config.name.clone(),
+            ..calibration.clone()
+        };
+        out.publish(index, stamp, &msg)?;
+    }
+    Ok(())
 }
 
 /// The camera as a source; `open` (re)connects its stream.
@@ -180,15 +231,7 @@ impl<S: FrameStream, F: FnMut() -> io::Result<S> + Send> Source for CameraSource
     }
 
     fn channels(&self) -> Vec<ChannelSpec> {
-        let mut c = vec![ChannelSpec::of::<CompressedImage>(
-            &topics::camera_image_topic(&self.config.name),
-        )];
-        if self.config.camera_info.is_some() {
-            c.push(ChannelSpec::of::<CameraInfo>(&topics::camera_info_topic(
-                &self.config.name,
-            )));
-        }
-        c
+        camera_channels(&self.config)
     }
 
     fn fault_counts(&self) -> Option<FaultCounts> {
@@ -196,14 +239,7 @@ impl<S: FrameStream, F: FnMut() -> io::Result<S> + Send> Source for CameraSource
     }
 
     fn run(&mut self, out: &mut Publisher, stop: &StopSignal) -> Result<()> {
-        if let Some(info) = &self.config.camera_info {
-            let stamp = out.clock().log_time(0);
-            let msg = CameraInfo {
-                header: Header::new(stamp, &format!("{}_optical", self.config.name)),
-                ..info.clone()
-            };
-            out.publish(1, stamp, &msg)?;
-        }
+        publish_camera_info(&self.config, out)?;
         let mut stream = self.stream.take();
         while !stop.is_stopped() {
             let Some(mut s) = stream.take() else {

@@ -67,6 +67,11 @@ pub fn run(a: SessionCli) -> anyhow::Result<ExitCode> {
     };
     // Devices are started here, before the file exists.
     let session = LabSession::new(request).map_err(with_flag)?;
+    if !a.quiet {
+        for (camera, note) in session.device_notes() {
+            eprintln!("{camera}: {note}");
+        }
+    }
     let stop = StopSignal::new();
     ctr_record::signals::install(&stop)?;
     let mut display = StatusDisplay::new(a.quiet);
