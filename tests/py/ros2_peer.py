@@ -4,6 +4,12 @@ Touch driver and a motor node publish, on loopback only (no multicast; discovery
 127.0.0.1).
 
     ros2_peer.py DOMAIN SECONDS [--best-effort] [--unmatched]
+    ros2_peer.py DOMAIN --play FILE --at EPOCH_NS
+
+With --play, FILE is JSON {"omni": [[t_s, x, y, z, qx, qy, qz, qw], ...], "joint": [[t_s, l1,
+l2, l3, a1, a2, a3], ...]} (m, rad): each message is published at EPOCH_NS + t_s on the
+system clock, stamped then (a recorded stylus and motor node played back); the JSON line then
+says how late after EPOCH_NS the first message went ("late_s", negative when early).
 
 Waits (up to 20 s; not with --unmatched) until both writers have a matched reader, then
 publishes for SECONDS
@@ -124,7 +130,57 @@ def joint_state(i, ns):
     )
 
 
+def play(domain, path, at_ns):
+    """Publishes the messages of `path` at their times after `at_ns` (see the module doc)."""
+    with open(path) as f:
+        script = json.load(f)
+    qos = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.History.KeepLast(1000))
+    dp = DomainParticipant(domain)
+    omni = DataWriter(dp, Topic(dp, "rt/phantom/state", OmniState), qos=qos)
+    joints = DataWriter(dp, Topic(dp, "rt/ctr/joint_state", JointState), qos=qos)
+    start = time.monotonic()
+    while not (omni.get_matched_subscriptions() and joints.get_matched_subscriptions()):
+        if time.monotonic() - start > 20:
+            print(json.dumps({"error": "no reader matched within 20 s"}), flush=True)
+            sys.exit(3)
+        time.sleep(0.01)
+    events = [(t, 0, row) for t, *row in script["omni"]] + [(t, 1, row) for t, *row in script["joint"]]
+    events.sort(key=lambda e: (e[0], e[1]))
+    late = None
+    for t, kind, row in events:
+        due = at_ns + int(t * 1e9)
+        while True:
+            now = time.time_ns()
+            if now >= due:
+                break
+            time.sleep(min(0.002, (due - now) / 1e9))
+        if late is None:
+            late = (now - at_ns) / 1e9 - t
+        header = Header(stamp(now), "stylus" if kind == 0 else "")
+        if kind == 0:
+            x, y, z, qx, qy, qz, qw = row
+            omni.write(
+                OmniState(
+                    header, False, False,
+                    Pose(Point(x, y, z), Quaternion(qx, qy, qz, qw)),
+                    Vector3(0.0, 0.0, 0.0), Vector3(0.0, 0.0, 0.0),
+                )
+            )
+        else:
+            joints.write(JointState(header, ["l1", "l2", "l3", "a1", "a2", "a3"], row, [], []))
+    omni.wait_for_acks(10_000_000_000)
+    joints.wait_for_acks(10_000_000_000)
+    print(
+        json.dumps({"omni": len(script["omni"]), "joint": len(script["joint"]), "late_s": late}),
+        flush=True,
+    )
+
+
 def main():
+    if "--play" in sys.argv:
+        args = sys.argv
+        play(int(args[1]), args[args.index("--play") + 1], int(args[args.index("--at") + 1]))
+        return
     domain, seconds = int(sys.argv[1]), float(sys.argv[2])
     best_effort = "--best-effort" in sys.argv
     unmatched = "--unmatched" in sys.argv

@@ -3,7 +3,8 @@
 //! reference readers, realtime recordings killed and interrupted), `record_cli` (subcommands,
 //! bad inputs), `record_session` (a real session from `LAB.toml`, the NDI tracker a fake on a
 //! pseudo-terminal, keys typed as marks), `record_camera` (an MJPEG camera), `record_igtl` (a pyigtl server), `record_ros2` (ROS 2 topics from a Cyclone DDS peer,
-//! `probe`, `mark`), `ndi_client` (the fake NDI tracker against PlusToolkit's ndicapi) and
+//! `probe`, `mark`), `record_lab_report` (a whole lab session over HTTP cameras, DDS and the
+//! fake tracker from a bench session's data, replayed and measured), `ndi_client` (the fake NDI tracker against PlusToolkit's ndicapi) and
 //! `igtl_peer` (the OpenIGTLink reader on pyigtl's messages);
 //! `fk`, `paths`, `bag` and `replay_cli` for `ctr-replay`; `analyze_cli` (`segment` and
 //! `calibrate`) and `report` for `ctr-analyze`; `python_readers` checks the reference-reader
@@ -29,6 +30,7 @@ mod record;
 mod record_camera;
 mod record_cli;
 mod record_igtl;
+mod record_lab_report;
 mod record_ros2;
 mod record_session;
 mod replay_cli;
