@@ -41,6 +41,7 @@
 //! # Ok::<(), ctr_formats::FormatsError>(())
 //! ```
 
+pub mod calibration_file;
 pub mod cdr;
 pub mod dynamic;
 pub mod error;

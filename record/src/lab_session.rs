@@ -9,11 +9,11 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use ctr_formats::calibration_file::parse_calibration;
 use ctr_formats::msgs::{Header, Quaternion, TfMessage, Transform, TransformStamped, Vector3};
 use ctr_formats::{SessionMetadata, WriteSettings, topics};
 use ctr_robot::TubeSet;
 
-use crate::camera::calibration::parse_calibration;
 use crate::camera::intrinsics::parse_camera_info;
 use crate::camera::v4l2::{self, Format, FormatRequest, V4l2Config, V4l2Source};
 use crate::camera::{CameraConfig, CameraSource, HttpUrl, MjpegStream};

@@ -259,6 +259,23 @@ fn calibrate_reports_each_camera_against_the_true_calibration() {
         );
         assert_eq!(c["points"].as_array().unwrap().len(), 8);
     }
+    // Saved, each estimate is the file ctr-record session takes as a camera's calibration.
+    let dir = scratch_dir("analyze_calibrate_save");
+    let o = run(&["calibrate", &session, "--save", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    for c in cams {
+        let name = c["camera"].as_str().unwrap();
+        let file = std::fs::read_to_string(dir.join(format!("{name}.calibration.toml"))).unwrap();
+        let saved = ctr_formats::calibration_file::parse_calibration(&file, name).unwrap();
+        let estimate: Vec<f64> = c["estimate"]["projection"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert_eq!(saved.projection.to_vec(), estimate);
+        assert_eq!((saved.width, saved.height), (640, 360));
+    }
     let o = run(&["calibrate", &session, "--camera", "cam_yz"]);
     assert_eq!(o.status.code(), Some(0));
     let out = text(&o.stdout);

@@ -208,7 +208,7 @@ fn a_lab_session_over_http_cameras_dds_and_ndi_is_recorded_replayed_and_measured
         let file = format!("{name}.calibration.toml");
         std::fs::write(
             dir.join(&file),
-            ctr_record::camera::calibration::calibration_file_text(calibration, "from target1"),
+            ctr_formats::calibration_file::calibration_file_text(calibration, "from target1"),
         )
         .unwrap();
         let url = camera(background, frames, at, Arc::clone(&stop));

@@ -1,5 +1,6 @@
 //! `ctr-analyze calibrate`: a session's cameras calibrated from its calibration phase, as
-//! text or JSON.
+//! text or JSON; `--save DIR` writes each estimate as `<camera>.calibration.toml`, the file
+//! `ctr-record session` takes as a camera's `calibration`.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -23,6 +24,10 @@ pub struct CalibrateArgs {
     /// Print JSON.
     #[arg(long)]
     pub(super) json: bool,
+    /// Write each camera's estimate to DIR/<camera>.calibration.toml (for `calibration = ...`
+    /// of a camera in ctr-record's LAB.toml).
+    #[arg(long, value_name = "DIR")]
+    pub(super) save: Option<PathBuf>,
 }
 
 pub fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
@@ -57,12 +62,53 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
             print_text(&mut out, r);
         }
     }
+    if let Some(dir) = &args.save {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        for r in &results {
+            let Ok(e) = &r.estimate else { continue };
+            let (width, height) = image_size(&session, r)?;
+            let calibration = ctr_formats::msgs::CameraCalibration {
+                header: ctr_formats::msgs::Header::new(0, "robot"),
+                camera: r.camera.clone(),
+                width,
+                height,
+                projection: e.projection.to_row_major(),
+                source: "estimated".into(),
+                reprojection_rms: e.rms_px,
+            };
+            let note = format!(
+                "{}: estimated by ctr-analyze calibrate from {} ({} dwells, RMS {:.3} px)",
+                r.camera,
+                args.session.display(),
+                r.points.len(),
+                e.rms_px
+            );
+            let path = dir.join(format!("{}.calibration.toml", r.camera));
+            let text = ctr_formats::calibration_file::calibration_file_text(&calibration, &note);
+            std::fs::write(&path, text)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            outln!(out, "wrote {}", path.display());
+        }
+    }
     ctr_cli_support::emit(&out)?;
     Ok(if results.iter().all(|r| r.estimate.is_ok()) {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
     })
+}
+
+/// The size of `r`'s images: the recorded calibration's, else the first frame's.
+fn image_size(session: &Session, r: &CameraCalibrationResult) -> anyhow::Result<(u32, u32)> {
+    if let Some(c) = &r.recorded {
+        return Ok((c.width, c.height));
+    }
+    let frames = session.frames(&r.camera)?;
+    let first = frames
+        .first()
+        .with_context(|| format!("{}: no frames to take the image size from", r.camera))?;
+    let img = ctr_analyze::image_io::RgbImage::decode(&r.camera, &first.msg.data)?;
+    Ok((img.width, img.height))
 }
 
 fn to_json(r: &CameraCalibrationResult) -> serde_json::Value {

@@ -1,6 +1,7 @@
-//! A camera's known calibration from a small TOML file (`calibration = "cam_yz.calibration.toml"`
-//! in `LAB.toml`), written to `/<camera>/calibration` so the report and the replay's renderer
-//! project through it. It is what `ctr-analyze calibrate --save DIR` writes:
+//! A camera's calibration as a small TOML file: what `ctr-analyze calibrate --save DIR` writes
+//! and `ctr-record session` reads (`calibration = "cam_yz.calibration.toml"` in `LAB.toml`) to
+//! write `/<camera>/calibration`, so that the report and the replay's renderer project through
+//! it:
 //!
 //! ```toml
 //! width = 1280          # the image size the projection is for (px)
@@ -13,8 +14,19 @@
 //! `projection` may also be one flat list of 12 numbers. The message's `source` is
 //! `configured`. Errors name the key.
 
-use ctr_formats::msgs::{CameraCalibration, Header};
+use crate::msgs::{CameraCalibration, Header};
 use toml::Value;
+
+/// A value as it would be written, for errors (strings quoted, tables and arrays by kind).
+fn shown(v: &Value) -> String {
+    match v {
+        Value::Integer(n) => n.to_string(),
+        Value::Float(x) => x.to_string(),
+        Value::Boolean(b) => b.to_string(),
+        Value::String(s) => format!("{s:?}"),
+        other => format!("a {}", other.type_str()),
+    }
+}
 
 /// Parses a calibration file's text; `camera` names the message's camera.
 ///
@@ -34,7 +46,10 @@ pub fn parse_calibration(text: &str, camera: &str) -> Result<CameraCalibration, 
     let size = |key: &str| -> Result<u32, String> {
         match table.get(key) {
             Some(Value::Integer(n)) if (1..=65535).contains(n) => Ok(*n as u32),
-            Some(v) => Err(format!("{key}: {v} is not a size in px (1 to 65535)")),
+            Some(v) => Err(format!(
+                "{key}: {} is not a size in px (1 to 65535)",
+                shown(v)
+            )),
             None => Err(format!("{key}: missing")),
         }
     };
@@ -68,8 +83,13 @@ pub fn parse_calibration(text: &str, camera: &str) -> Result<CameraCalibration, 
     }
     let mut projection = [0.0; 12];
     for (k, v) in flat.into_iter().enumerate() {
-        projection[k] = number(v)
-            .ok_or_else(|| format!("projection: entry {} ({v}) is not a finite number", k + 1))?;
+        projection[k] = number(v).ok_or_else(|| {
+            format!(
+                "projection: entry {} ({}) is not a finite number",
+                k + 1,
+                shown(v)
+            )
+        })?;
     }
     if projection[8..11].iter().all(|&x| x == 0.0) {
         return Err(
@@ -80,9 +100,12 @@ pub fn parse_calibration(text: &str, camera: &str) -> Result<CameraCalibration, 
     }
     let reprojection_rms = match table.get("reprojection_rms_px") {
         None => 0.0,
-        Some(v) => number(v)
-            .filter(|x| *x >= 0.0)
-            .ok_or_else(|| format!("reprojection_rms_px: {v} is not a number of px >= 0"))?,
+        Some(v) => number(v).filter(|x| *x >= 0.0).ok_or_else(|| {
+            format!(
+                "reprojection_rms_px: {} is not a number of px >= 0",
+                shown(v)
+            )
+        })?,
     };
     Ok(CameraCalibration {
         header: Header::new(0, "robot"),
