@@ -135,3 +135,36 @@ fn a_session_records_an_mjpeg_camera_and_probe_sees_it() {
         );
     }
 }
+
+#[test]
+fn a_v4l2_camera_in_a_build_without_v4l2_says_how_to_get_it() {
+    let dir = scratch_dir("record_camera_v4l2");
+    let config = dir.join("LAB.toml");
+    std::fs::write(
+        &config,
+        "[session]\noperator = \"A\"\nphantom = \"P\"\ntarget = \"T\"\n\n[[source]]\nkind = \
+         \"camera\"\nname = \"cam_usb\"\ndevice = \"/dev/video0\"\nwidth = 1920\nheight = \
+         1080\nfps = 30\n",
+    )
+    .unwrap();
+    let out = dir.join("never.mcap");
+    let o = Command::new(binary("ctr-record"))
+        .args(["session", "--config", config.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert!(
+        err.contains("source[1]") && err.contains("/dev/video0") && err.contains("--features v4l2"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    let o = Command::new(binary("ctr-record"))
+        .args(["probe", "--config", config.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert_eq!(o.status.code(), Some(1), "{text}");
+    assert!(text.contains("cam_usb") && text.contains("--features v4l2"), "{text}");
+}
