@@ -104,7 +104,11 @@ impl std::fmt::Debug for Bench {
 
 /// A model of `tube_set` that lives for the rest of the process, shared by every bench of that
 /// tube set. (`ShapeControl` borrows its model; one small model per distinct tube set is kept.)
-fn shared_model(tube_set: &TubeSet) -> Result<&'static Model> {
+///
+/// # Errors
+///
+/// The tube set's model cannot be built.
+pub fn shared_model(tube_set: &TubeSet) -> Result<&'static Model> {
     static MODELS: OnceLock<Mutex<Vec<&'static Model>>> = OnceLock::new();
     let mut models = MODELS
         .get_or_init(Default::default)

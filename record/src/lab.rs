@@ -175,10 +175,12 @@ pub struct LabConfig {
     pub registration: Registration,
     /// `[marks]`: phase marks from keys and a stylus button.
     pub marks: MarksConfig,
+    /// `[control]`: the controller in the loop, if the session runs one.
+    pub control: Option<crate::lab_control::ControlConfig>,
 }
 
 /// Reads one table's fields, naming each by its path; unknown keys are errors.
-struct Fields<'a> {
+pub(crate) struct Fields<'a> {
     file: &'a Path,
     prefix: String,
     table: &'a Table,
@@ -186,7 +188,7 @@ struct Fields<'a> {
 }
 
 impl<'a> Fields<'a> {
-    fn new(file: &'a Path, prefix: impl Into<String>, table: &'a Table) -> Self {
+    pub(crate) fn new(file: &'a Path, prefix: impl Into<String>, table: &'a Table) -> Self {
         Self {
             file,
             prefix: prefix.into(),
@@ -195,7 +197,7 @@ impl<'a> Fields<'a> {
         }
     }
 
-    fn path(&self, key: &str) -> String {
+    pub(crate) fn path(&self, key: &str) -> String {
         if self.prefix.is_empty() {
             key.to_owned()
         } else {
@@ -203,16 +205,16 @@ impl<'a> Fields<'a> {
         }
     }
 
-    fn bad(&self, key: &str, reason: impl Into<String>) -> RecordError {
+    pub(crate) fn bad(&self, key: &str, reason: impl Into<String>) -> RecordError {
         bad(self.file, &self.path(key), reason)
     }
 
-    fn get(&mut self, key: &'static str) -> Option<&'a Value> {
+    pub(crate) fn get(&mut self, key: &'static str) -> Option<&'a Value> {
         self.known.insert(key);
         self.table.get(key)
     }
 
-    fn string(&mut self, key: &'static str) -> Result<Option<String>> {
+    pub(crate) fn string(&mut self, key: &'static str) -> Result<Option<String>> {
         match self.get(key) {
             None => Ok(None),
             Some(Value::String(s)) if !s.trim().is_empty() => Ok(Some(s.clone())),
@@ -221,11 +223,11 @@ impl<'a> Fields<'a> {
         }
     }
 
-    fn required(&mut self, key: &'static str) -> Result<String> {
+    pub(crate) fn required(&mut self, key: &'static str) -> Result<String> {
         self.string(key)?.ok_or_else(|| self.bad(key, "is missing"))
     }
 
-    fn number(&mut self, key: &'static str) -> Result<Option<f64>> {
+    pub(crate) fn number(&mut self, key: &'static str) -> Result<Option<f64>> {
         match self.get(key) {
             None => Ok(None),
             Some(Value::Float(f)) => Ok(Some(*f)),
@@ -234,7 +236,10 @@ impl<'a> Fields<'a> {
         }
     }
 
-    fn numbers<const N: usize>(&mut self, key: &'static str) -> Result<Option<[f64; N]>> {
+    pub(crate) fn numbers<const N: usize>(
+        &mut self,
+        key: &'static str,
+    ) -> Result<Option<[f64; N]>> {
         let Some(v) = self.get(key) else {
             return Ok(None);
         };
@@ -257,7 +262,7 @@ impl<'a> Fields<'a> {
     }
 
     /// Every key of the table must have been asked for.
-    fn finish(self) -> Result<()> {
+    pub(crate) fn finish(self) -> Result<()> {
         match self.table.keys().find(|k| !self.known.contains(k.as_str())) {
             None => Ok(()),
             Some(k) => {
@@ -334,6 +339,11 @@ impl LabConfig {
             Some(_) => return Err(top.bad("marks", "must be a table")),
             None => MarksConfig::default(),
         };
+        let control = match top.get("control") {
+            Some(Value::Table(t)) => Some(crate::lab_control::control(path, t, &sources)?),
+            Some(_) => return Err(top.bad("control", "must be a table")),
+            None => None,
+        };
         top.finish()?;
         check_unique(path, &sources)?;
         Ok(Self {
@@ -342,6 +352,7 @@ impl LabConfig {
             sources,
             registration,
             marks,
+            control,
         })
     }
 }

@@ -178,9 +178,23 @@ impl LabSession {
             sources.push(Box::new(source));
         }
         let marks = MarkLog::default();
-        for source in ros2_sources(&config, &marks)? {
+        let (control, taps) = match &config.control {
+            Some(c) => {
+                let (source, taps) = crate::lab_control::start_control(
+                    &config.path,
+                    &config.session.tube_set,
+                    c,
+                    &tube_set,
+                )?;
+                (Some(source), taps)
+            }
+            None => (None, Vec::new()),
+        };
+        for source in ros2_sources(&config, &marks, &taps)? {
             sources.push(source);
         }
+        // After the ROS 2 sources, so that the stylus is subscribed to before the loop runs.
+        sources.extend(control);
         if request.keyboard {
             sources.push(Box::new(KeyboardMarks::new(
                 config.marks.keys.clone(),
@@ -225,13 +239,37 @@ impl LabSession {
             operator: s.operator.clone(),
             phantom: s.phantom.clone(),
             target: s.target.clone(),
-            controller: "none".into(),
+            controller: self
+                .config
+                .control
+                .as_ref()
+                .map_or("none", |c| c.controller.key())
+                .into(),
+            controller_settings: self
+                .config
+                .control
+                .as_ref()
+                .and_then(|_| {
+                    let n = self.tube_set.tubes.len();
+                    let paper =
+                        ctr_robot::ControllerSettings::paper(&self.config.session.tube_set, n);
+                    toml::to_string(&paper).ok()
+                })
+                .unwrap_or_default(),
             tube_set: self.tube_set.to_toml(),
             software_version: format!("ctr-record {}", env!("CARGO_PKG_VERSION")),
             start_time_nanos: start_nanos,
             scenario: String::new(),
-            stylus_scale_xy: s.stylus_scale_xy,
-            stylus_scale_z: s.stylus_scale_z,
+            stylus_scale_xy: self
+                .config
+                .control
+                .as_ref()
+                .map_or(s.stylus_scale_xy, |c| c.scale_xy),
+            stylus_scale_z: self
+                .config
+                .control
+                .as_ref()
+                .map_or(s.stylus_scale_z, |c| c.scale_z),
             ..SessionMetadata::default()
         }
     }
@@ -356,7 +394,11 @@ fn bad_source(config: &LabConfig, i: usize, field: &str, reason: String) -> Reco
 
 /// One source per DDS domain for the `ros2` sources of `config`, each joined to its domain;
 /// the one with the marking button notes its marks in `marks`.
-fn ros2_sources(config: &LabConfig, marks: &MarkLog) -> Result<Vec<Box<dyn Source>>> {
+fn ros2_sources(
+    config: &LabConfig,
+    marks: &MarkLog,
+    taps: &[(String, crate::ros2::source::Tap)],
+) -> Result<Vec<Box<dyn Source>>> {
     let domains = ros2_domains(config)?;
     let range = DiscoveryRange::from_env();
     let several = domains.len() > 1;
@@ -380,6 +422,11 @@ fn ros2_sources(config: &LabConfig, marks: &MarkLog) -> Result<Vec<Box<dyn Sourc
                 });
             }
         }
+        ros2.taps = taps
+            .iter()
+            .filter(|(topic, _)| ros2.topics.iter().any(|t| t.topic == *topic))
+            .cloned()
+            .collect();
         let source =
             Ros2Source::new(ros2, bus).map_err(|e| bad_source(config, first, "", e.to_string()))?;
         out.push(Box::new(source));

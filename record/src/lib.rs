@@ -20,9 +20,11 @@
 
 pub mod camera;
 pub mod clock;
+pub mod control;
 pub mod error;
 pub mod igtl;
 pub mod lab;
+pub mod lab_control;
 pub mod lab_session;
 pub mod marks;
 pub mod ndi;

@@ -306,3 +306,87 @@ fn a_missing_file_is_named() {
     let e = LabConfig::load(Path::new("/nonexistent/LAB.toml")).unwrap_err();
     assert!(e.to_string().contains("/nonexistent/LAB.toml"), "{e}");
 }
+
+#[test]
+fn control_is_checked_key_by_key() {
+    let control = "\n[[source]]\nkind = \"ros2\"\ntopic = \"/phantom/button\"\ntype = \
+                   \"omni_msgs/msg/OmniButtonEvent\"\n\n[control]\ncontroller = \"qp-shape\"\n\
+                   stylus_topic = \"/phantom/state\"\nrate_hz = 100\nq_init = [45.0, 35.0, \
+                   25.0, 0.0, 0.0, 0.0]\nstylus_to_robot_xyzw = [0.0, 0.0, 0.7071067811865476, \
+                   0.7071067811865476]\nscale_xy = 0.2\nscale_z = 1.0\nclutch_button = \
+                   \"grey\"\n";
+    let text = format!("{BASE}{control}");
+    let c = LabConfig::parse(&text, Path::new("LAB.toml")).unwrap();
+    let k = c.control.unwrap();
+    assert_eq!(k.controller, ctr_robot::ControllerKind::QpShape);
+    assert_eq!(k.joint_command_topic, "/ctr/joint_command");
+    assert_eq!(k.q_init, [45.0, 35.0, 25.0, 0.0, 0.0, 0.0]);
+    assert_eq!(k.clutch, Some(("/phantom/button".into(), Button::Grey)));
+    assert_eq!((k.rate_hz, k.stall_ms, k.max_speed), (100.0, 50.0, None));
+    for (from, to, want) in [
+        ("rate_hz = 100", "rate = 100", "control.rate: unknown key"),
+        (
+            "rate_hz = 100",
+            "rate_hz = 5000",
+            "control.rate_hz: 5000: must be 1 to 1000",
+        ),
+        (
+            "\"qp-shape\"",
+            "\"pid\"",
+            "control.controller: \"pid\": qp-shape, qp-tip or dls",
+        ),
+        (
+            "stylus_topic = \"/phantom/state\"",
+            "stylus_topic = \"/phantom/button\"",
+            "control.stylus_topic",
+        ),
+        (
+            "0.7071067811865476]",
+            "0.7]",
+            "control.stylus_to_robot_xyzw: not a unit quaternion",
+        ),
+        (
+            "q_init = [45.0, 35.0, 25.0, 0.0, 0.0, 0.0]\n",
+            "",
+            "control.q_init: is missing",
+        ),
+        (
+            "scale_z = 1.0",
+            "scale_z = -1.0",
+            "control.scale_z: -1: must be positive",
+        ),
+        (
+            "clutch_button = \"grey\"",
+            "clutch_button = \"red\"",
+            "control.clutch_button",
+        ),
+        (
+            "scale_xy = 0.2",
+            "scale_xy = 0.2\njoint_command_topic = \"/phantom/state\"",
+            "is also recorded as a source",
+        ),
+        (
+            "scale_xy = 0.2",
+            "scale_xy = 0.2\nmax_speed = [10, 10, 10, 1, 0, 1]",
+            "control.max_speed: every speed must be positive",
+        ),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let e = error(&text.replacen(from, to, 1));
+        assert!(e.contains(want), "{to}: {e}");
+    }
+    // A clutch needs its button's source.
+    let e = error(&format!(
+        "{BASE}{}",
+        control
+            .replace(
+                "omni_msgs/msg/OmniButtonEvent",
+                "sensor_msgs/msg/JointState"
+            )
+            .replace("/phantom/button", "/ctr/joint_state")
+    ));
+    assert!(
+        e.contains("control.clutch_button: needs a ros2 source"),
+        "{e}"
+    );
+}

@@ -9,6 +9,7 @@
 
 mod camera;
 mod lab;
+mod live_control;
 mod ndi;
 mod ndi_fake;
 mod ndi_pty;

@@ -166,5 +166,8 @@ fn a_v4l2_camera_in_a_build_without_v4l2_says_how_to_get_it() {
         .unwrap();
     let text = String::from_utf8_lossy(&o.stdout).into_owned();
     assert_eq!(o.status.code(), Some(1), "{text}");
-    assert!(text.contains("cam_usb") && text.contains("--features v4l2"), "{text}");
+    assert!(
+        text.contains("cam_usb") && text.contains("--features v4l2"),
+        "{text}"
+    );
 }

@@ -42,6 +42,22 @@ pub struct Ros2Config {
     pub wait: Duration,
     /// A stylus button among the topics that marks the session's phases.
     pub button_marks: Option<ButtonMarks>,
+    /// Listeners of topics (the live loop's stylus and clutch): called with each sample's CDR
+    /// bytes and the host time it arrived, after it was checked and before it is recorded.
+    pub taps: Vec<(String, Tap)>,
+}
+
+/// What a [`Tap`] calls: `(cdr, arrival ns on the host clock)`.
+pub type TapFn = dyn Fn(&[u8], u64) + Send + Sync;
+
+/// A listener of a topic's samples.
+#[derive(Clone)]
+pub struct Tap(pub std::sync::Arc<TapFn>);
+
+impl std::fmt::Debug for Tap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Tap")
+    }
 }
 
 impl Ros2Config {
@@ -53,6 +69,7 @@ impl Ros2Config {
             rescan: Duration::from_millis(200),
             wait: Duration::from_millis(50),
             button_marks: None,
+            taps: Vec::new(),
         }
     }
 }
@@ -224,6 +241,15 @@ impl<B: Bus> Ros2Source<B> {
         let publish = stamp
             .or(sample.source_time_nanos)
             .unwrap_or_else(|| out.clock().log_time(0));
+        let topic = &self.topics[index].spec.topic;
+        if !self.config.taps.is_empty() {
+            let arrived = out.clock().log_time(0);
+            for (t, tap) in &self.config.taps {
+                if t == topic {
+                    (tap.0)(&sample.cdr, arrived);
+                }
+            }
+        }
         let mark = match &mut self.button {
             Some((i, state)) if *i == index => {
                 ctr_formats::decode::<ctr_formats::msgs::OmniButtonEvent>(&sample.cdr)

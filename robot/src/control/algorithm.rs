@@ -258,6 +258,19 @@ impl<'m> ShapeControl<'m> {
         &self.q
     }
 
+    /// Continues from `q` (inside the limits) instead of where the last step left the robot: a
+    /// live loop whose command was slowed or held by its safety checks tells the controller
+    /// what was actually sent. The desired shape is kept.
+    ///
+    /// # Errors
+    ///
+    /// `q` is outside the limits (nothing changes then).
+    pub fn set_q(&mut self, q: &[f64]) -> Result<()> {
+        self.limits.check(q)?;
+        self.q = q.to_vec();
+        Ok(())
+    }
+
     /// The desired shape so far.
     pub fn desired(&self) -> &DesiredShape {
         &self.desired
