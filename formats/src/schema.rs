@@ -46,6 +46,7 @@ const DEFINITIONS: &[(&str, &str)] = defs! {
     "ctr_msgs" / "ControllerStep" => "ctr_msgs/msg/ControllerStep.msg",
     "ctr_msgs" / "SessionEvent" => "ctr_msgs/msg/SessionEvent.msg",
     "ctr_msgs" / "CameraCalibration" => "ctr_msgs/msg/CameraCalibration.msg",
+    "ctr_msgs" / "LoopStep" => "ctr_msgs/msg/LoopStep.msg",
 };
 
 /// The registered types as ROS 2 names (`pkg/msg/Type`).

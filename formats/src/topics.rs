@@ -35,6 +35,8 @@ pub const JOINT_STATE: &str = "/ctr/joint_state";
 pub const CONTROLLER_STEP: &str = "/ctr/controller_step";
 /// The desired shape (`nav_msgs/msg/Path`).
 pub const DESIRED_SHAPE: &str = "/ctr/desired_shape";
+/// One record per step of the live control loop (`ctr_msgs/msg/LoopStep`).
+pub const LOOP_STEP: &str = "/ctr/loop_step";
 /// The modelled backbone (`nav_msgs/msg/Path`).
 pub const BACKBONE: &str = "/ctr/backbone";
 /// Phase boundaries and operator actions (`ctr_msgs/msg/SessionEvent`).
@@ -213,6 +215,13 @@ pub const TOPICS: &[TopicSpec] = &[
         Rate::ControlStep,
         None,
         "What each control step did: errors (m), fallback, solve time (s), status"
+    ),
+    spec!(
+        LOOP_STEP,
+        "ctr_msgs/msg/LoopStep",
+        Rate::ControlStep,
+        None,
+        "Live sessions: each loop step's lateness and compute time (s), hold reason, measured minus commanded joints"
     ),
     spec!(
         DESIRED_SHAPE,

@@ -16,6 +16,8 @@
 //! clutch_topic = "/phantom/button"     # its OmniButtonEvent source (default: the only one)
 //! max_speed = [10, 10, 10, 1, 1, 1]    # per joint, mm/s and rad/s (default: these)
 //! stall_ms = 50                        # a stylus silent this long holds the robot
+//! joint_state_topic = "/ctr/joint_state"   # the robot's measured joints, compared with the
+//!                                      # commands (default: that topic if it is a source)
 //! ```
 
 use std::path::Path;
@@ -55,6 +57,8 @@ pub struct ControlConfig {
     pub max_speed: Option<Vec<f64>>,
     /// A stylus silent this long (ms) holds the robot.
     pub stall_ms: f64,
+    /// The robot's measured joints (a `JointState` source), compared with the commands.
+    pub joint_state_topic: Option<String>,
 }
 
 /// A list of finite numbers.
@@ -187,6 +191,20 @@ pub(crate) fn control(path: &Path, t: &Table, sources: &[SourceConfig]) -> Resul
             }
         },
     };
+    let joints = ros2_of(sources, "sensor_msgs/msg/JointState");
+    let joint_state_topic = match f.string("joint_state_topic")? {
+        Some(t) if joints.iter().any(|(x, _)| *x == t) => Some(t),
+        Some(t) => {
+            return Err(f.bad(
+                "joint_state_topic",
+                format!("{t:?} is not a ros2 source of type sensor_msgs/msg/JointState"),
+            ));
+        }
+        None => joints
+            .iter()
+            .find(|(t, _)| t == ctr_formats::topics::JOINT_STATE)
+            .map(|(t, _)| t.clone()),
+    };
     let max_speed = list(&mut f, "max_speed")?;
     if let Some(v) = &max_speed
         && v.iter().any(|x| *x <= 0.0)
@@ -207,6 +225,7 @@ pub(crate) fn control(path: &Path, t: &Table, sources: &[SourceConfig]) -> Resul
         clutch,
         max_speed,
         stall_ms,
+        joint_state_topic,
     })
 }
 
@@ -281,6 +300,9 @@ pub(crate) fn start_control(
     let mut taps = vec![(c.stylus_topic.clone(), tap.stylus())];
     if let Some((topic, button)) = &c.clutch {
         taps.push((topic.clone(), tap.clutch(*button)));
+    }
+    if let Some(topic) = &c.joint_state_topic {
+        taps.push((topic.clone(), tap.measured(n)));
     }
     Ok((
         Box::new(ControlSource::new(live, c.rate_hz, tap, sink)),

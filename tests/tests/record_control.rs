@@ -179,6 +179,39 @@ fn the_loop_drives_a_cyclone_dds_motor_node_along_the_scaled_stylus_path() {
     assert!(p95 < 0.5, "p95 {p95} mm");
     // The held end: the last command's tip where the last tip command is.
     assert!(errors.last().unwrap() < &0.5, "{:?}", errors.last());
+    // Each step's record: timing, hold, the measured joints (the peer's, constant) against
+    // the command before them.
+    let loop_steps = reader
+        .decoded::<ctr_formats::msgs::LoopStep>("/ctr/loop_step")
+        .unwrap();
+    assert_eq!(loop_steps.len(), commands.len());
+    assert_eq!(loop_steps[0].msg.hold, "no_stylus");
+    assert_eq!(loop_steps.last().unwrap().msg.hold, "stalled");
+    let ran: Vec<_> = loop_steps
+        .iter()
+        .filter(|s| s.msg.hold.is_empty())
+        .collect();
+    assert!(ran.len() > 100, "{}", ran.len());
+    assert!(
+        ran.iter()
+            .all(|s| s.msg.compute_time > 0.0 && s.msg.lateness >= 0.0)
+    );
+    assert!(
+        loop_steps
+            .iter()
+            .all(|s| (s.msg.period - 0.02).abs() < 1e-12)
+    );
+    let measured = [0.045, 0.035, 0.025, 0.0, 0.0, 0.0];
+    let (k, with) = loop_steps
+        .iter()
+        .enumerate()
+        .find(|(_, s)| !s.msg.measured_minus_command.is_empty())
+        .unwrap();
+    assert!(k > 0);
+    for (j, d) in with.msg.measured_minus_command.iter().enumerate() {
+        assert!((d - (measured[j] - commands[k - 1].msg.position[j])).abs() < 1e-12);
+    }
+    ctr_tests::python::assert_readers_decode_all(&out);
     let stats = reader.recording_stats().unwrap().unwrap();
     assert!(
         stats.faults.get("control.no_stylus").copied().unwrap_or(0) > 0,

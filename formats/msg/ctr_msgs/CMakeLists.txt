@@ -11,6 +11,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ControllerStep.msg"
   "msg/SessionEvent.msg"
   "msg/CameraCalibration.msg"
+  "msg/LoopStep.msg"
   DEPENDENCIES std_msgs geometry_msgs
 )
 

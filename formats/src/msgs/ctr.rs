@@ -60,6 +60,27 @@ pub struct ControllerStep {
     pub dls_iterations: u32,
 }
 
+/// `ctr_msgs/msg/LoopStep`: one step of the live control loop: timing, held or sent, and the
+/// measured joints against the command.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct LoopStep {
+    /// When the step ran (host clock).
+    pub header: Header,
+    /// The loop's period (s).
+    pub period: f64,
+    /// How late the step started against its schedule (s).
+    pub lateness: f64,
+    /// The controller's computation time (s); 0 when it did not run.
+    pub compute_time: f64,
+    /// Why the previous command was held; empty when the new one was sent.
+    pub hold: String,
+    /// How many times the step was shortened for the speed limits (1: not shortened).
+    pub slowed_by: f64,
+    /// The newest measured joints minus the command sent before them (l in m, a in rad);
+    /// empty without measured joints.
+    pub measured_minus_command: Vec<f64>,
+}
+
 /// `ctr_msgs/msg/SessionEvent`: a phase boundary or operator action.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct SessionEvent {

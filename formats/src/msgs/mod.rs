@@ -11,7 +11,7 @@ pub mod sensor;
 pub mod std_msgs;
 pub mod tf2;
 
-pub use ctr::{CameraCalibration, ControllerStep, EmSample, SessionEvent};
+pub use ctr::{CameraCalibration, ControllerStep, EmSample, LoopStep, SessionEvent};
 pub use geometry::{
     Point, PointStamped, Pose, PoseStamped, Quaternion, Transform, TransformStamped, Vector3,
 };
@@ -52,6 +52,7 @@ ros_message! {
     ControllerStep => "ctr_msgs/msg/ControllerStep",
     SessionEvent => "ctr_msgs/msg/SessionEvent",
     CameraCalibration => "ctr_msgs/msg/CameraCalibration",
+    LoopStep => "ctr_msgs/msg/LoopStep",
     // The nested types, which can be topics of their own too.
     Time => "builtin_interfaces/msg/Time",
     Header => "std_msgs/msg/Header",

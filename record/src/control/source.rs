@@ -8,14 +8,16 @@
 //! late is counted (`late`, and `skipped` for whole periods missed, which are not made up);
 //! holds are counted by reason (`stalled`, `clutch`, `overrun`, `failed`, `refused`, and
 //! `slowed` for shortened steps); a command the sink refuses is counted (`send_failed`).
-//! Each step's computation time is the controller step's `solve_time`. (How late each step
-//! started is only counted so far, not recorded per step.)
+//! Each step also writes `/ctr/loop_step` (`ctr_msgs/msg/LoopStep`): how late it started, the
+//! controller's computation time, why the command was held if it was, how much it was slowed,
+//! and the robot's newest measured joints (a `JointState` topic, when configured) minus the
+//! command sent before them.
 
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use ctr_formats::msgs::{
-    ControllerStep, JointState, OmniButtonEvent, OmniState, Path, PointStamped,
+    ControllerStep, Header, JointState, LoopStep, OmniButtonEvent, OmniState, Path, PointStamped,
 };
 use ctr_formats::topics;
 use nalgebra::Vector3;
@@ -33,11 +35,13 @@ pub struct StylusTap {
     latest: Arc<Mutex<Inputs>>,
 }
 
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Default)]
 struct Inputs {
     /// `(arrival ns, position mm)` of the newest stylus sample.
     stylus: Option<(u64, Vector3<f64>)>,
     clutch: bool,
+    /// The newest measured joints (m, rad), in `l1..ln, a1..an` order.
+    measured: Option<Vec<f64>>,
 }
 
 impl StylusTap {
@@ -47,7 +51,40 @@ impl StylusTap {
     }
 
     fn get(&self) -> Inputs {
-        *self.latest.lock().unwrap_or_else(|p| p.into_inner())
+        self.latest
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clone()
+    }
+
+    /// The tap for the robot's measured joints (`JointState`, m and rad), put in `l1..ln,
+    /// a1..an` order by their names (in the order given when unnamed).
+    pub fn measured(&self, n_tubes: usize) -> Tap {
+        let me = self.clone();
+        Tap(Arc::new(move |cdr: &[u8], _| {
+            let Ok(j) = ctr_formats::decode::<JointState>(cdr) else {
+                return;
+            };
+            let names: Vec<String> = (0..2 * n_tubes)
+                .map(|k| ctr_robot::limits::joint_name(k, n_tubes))
+                .collect();
+            let q: Option<Vec<f64>> = if j.name.is_empty() {
+                (j.position.len() == 2 * n_tubes).then(|| j.position.clone())
+            } else {
+                names
+                    .iter()
+                    .map(|want| {
+                        j.name
+                            .iter()
+                            .position(|n| n == want)
+                            .and_then(|i| j.position.get(i).copied())
+                    })
+                    .collect()
+            };
+            if let Some(q) = q {
+                me.update(|i| i.measured = Some(q));
+            }
+        }))
     }
 
     /// The tap for the stylus topic (`OmniState`, pose in m): positions in mm.
@@ -98,6 +135,7 @@ const TIP_COMMAND: usize = 0;
 const CONTROLLER_STEP: usize = 1;
 const DESIRED_SHAPE: usize = 2;
 const JOINT_COMMAND: usize = 3;
+const LOOP_STEP: usize = 4;
 
 impl<S: CommandSink> ControlSource<S> {
     /// The loop of `live` at `rate_hz`, its inputs from `inputs`, its commands to `sink`.
@@ -128,6 +166,7 @@ impl<S: CommandSink> Source for ControlSource<S> {
             ChannelSpec::of::<ControllerStep>(topics::CONTROLLER_STEP),
             ChannelSpec::of::<Path>(topics::DESIRED_SHAPE),
             ChannelSpec::of::<JointState>(topics::JOINT_COMMAND),
+            ChannelSpec::of::<LoopStep>(topics::LOOP_STEP),
         ]
     }
 
@@ -139,6 +178,7 @@ impl<S: CommandSink> Source for ControlSource<S> {
         let start = Instant::now();
         let mut k: u64 = 0;
         let mut holds_seen = std::collections::BTreeMap::new();
+        let mut last_sent: Option<Vec<f64>> = None;
         while !stop.is_stopped() {
             let due = start + self.period.mul_f64(k as f64);
             let now = Instant::now();
@@ -161,6 +201,13 @@ impl<S: CommandSink> Source for ControlSource<S> {
             let inputs = self.inputs.get();
             let now_nanos = out.clock().log_time(0);
             let step = self.live.step(now_nanos, inputs.stylus, inputs.clutch);
+            let measured_minus_command = match (&inputs.measured, &last_sent) {
+                (Some(m), Some(c)) if m.len() == c.len() => {
+                    m.iter().zip(c).map(|(a, b)| a - b).collect()
+                }
+                _ => Vec::new(),
+            };
+            last_sent = Some(step.joint_command.position.clone());
             out.publish(TIP_COMMAND, now_nanos, &step.tip_command)?;
             if let Some(s) = &step.controller_step {
                 out.publish(CONTROLLER_STEP, now_nanos, s)?;
@@ -179,6 +226,16 @@ impl<S: CommandSink> Source for ControlSource<S> {
                 self.faults.add("send_failed", 1);
             }
             out.publish_encoded(JOINT_COMMAND, now_nanos, cdr)?;
+            let record = LoopStep {
+                header: Header::new(now_nanos, ""),
+                period: self.period.as_secs_f64(),
+                lateness: late.as_secs_f64(),
+                compute_time: step.compute.as_secs_f64(),
+                hold: step.hold.clone().unwrap_or_default(),
+                slowed_by: step.slowed_by.unwrap_or(1.0),
+                measured_minus_command,
+            };
+            out.publish(LOOP_STEP, now_nanos, &record)?;
             for (reason, &n) in self.live.holds() {
                 let seen = holds_seen.entry(reason.clone()).or_insert(0);
                 if n > *seen {
