@@ -3,7 +3,7 @@
 //! scripted path and then stops, and a Cyclone DDS subscriber (`tests/py/ros2_sub.py`) takes
 //! the joint commands as a motor node would. The commands it gets are the ones the file
 //! records; put through the kinematics they bring the tip to the scaled stylus path; the
-//! stylus's silence before and after holds the robot.
+//! stylus's silence before and after holds the robot; Ctrl-C stops the sending with the file.
 
 use std::io::{BufRead, BufReader, Read};
 use std::process::{Command, Stdio};
@@ -85,7 +85,7 @@ fn the_loop_drives_a_cyclone_dds_motor_node_along_the_scaled_stylus_path() {
         .arg(dir.join("LAB.toml"))
         .arg("--out")
         .arg(&out)
-        .args(["--duration", "13", "-q"])
+        .args(["--duration", "60", "-q"])
         .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         .env_remove("ROS_DOMAIN_ID")
         .stdout(Stdio::piped())
@@ -105,6 +105,13 @@ fn the_loop_drives_a_cyclone_dds_motor_node_along_the_scaled_stylus_path() {
         "{text}{}",
         String::from_utf8_lossy(&peer.stderr)
     );
+    // Stopped as an operator stops it, with Ctrl-C, after the stylus fell silent.
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let k = Command::new("kill")
+        .args(["-INT", &session.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
     let o = session.wait_with_output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let mut rest = String::new();
@@ -124,8 +131,8 @@ fn the_loop_drives_a_cyclone_dds_motor_node_along_the_scaled_stylus_path() {
     let commands = reader.decoded::<JointState>("/ctr/joint_command").unwrap();
     let tips = reader.decoded::<PointStamped>("/ctr/tip_command").unwrap();
     assert_eq!(commands.len(), tips.len());
-    // 50 Hz for about 13 s.
-    assert!(commands.len() > 500, "{}", commands.len());
+    // 50 Hz from the start to Ctrl-C, about 11 s.
+    assert!(commands.len() > 400, "{}", commands.len());
     assert!(
         !reader
             .decoded::<ctr_formats::msgs::Path>("/ctr/desired_shape")
@@ -133,7 +140,8 @@ fn the_loop_drives_a_cyclone_dds_motor_node_along_the_scaled_stylus_path() {
             .is_empty()
     );
 
-    // The motor node got the recorded commands, in order, from when it matched to the end.
+    // The motor node got the recorded commands, in order, from when it matched to the end:
+    // nothing was sent after Ctrl-C that the file does not have.
     let received = got["messages"].as_array().unwrap();
     assert!(received.len() > 400, "{}", received.len());
     let first = received[0]["stamp"].as_u64().unwrap();
