@@ -184,6 +184,22 @@ fn other(what: &str, e: impl std::fmt::Display) -> io::Error {
     io::Error::other(format!("{what}: {e}"))
 }
 
+/// A participant on `domain` that discovers peers over `range` (the readers' and the
+/// publisher's alike).
+///
+/// # Errors
+///
+/// The participant could not be created (no free port, no network interface).
+pub(crate) fn participant(domain: u16, range: DiscoveryRange) -> io::Result<DomainParticipant> {
+    let mut builder = DomainParticipantBuilder::new(domain);
+    if range == DiscoveryRange::Localhost {
+        builder = builder.with_only_networks([IpAddr::from([127, 0, 0, 1])]);
+    }
+    builder
+        .build()
+        .map_err(|e| other("cannot join the DDS domain", e))
+}
+
 impl DdsBus {
     /// Joins `domain` (0 to 232), discovering peers over `range`.
     ///
@@ -191,13 +207,7 @@ impl DdsBus {
     ///
     /// The participant could not be created (no free port, no network interface).
     pub fn join(domain: u16, range: DiscoveryRange) -> io::Result<Self> {
-        let mut builder = DomainParticipantBuilder::new(domain);
-        if range == DiscoveryRange::Localhost {
-            builder = builder.with_only_networks([IpAddr::from([127, 0, 0, 1])]);
-        }
-        let participant = builder
-            .build()
-            .map_err(|e| other("cannot join the DDS domain", e))?;
+        let participant = participant(domain, range)?;
         let subscriber = participant
             .create_subscriber(&QosPolicyBuilder::new().build())
             .map_err(|e| other("cannot create a subscriber", e))?;

@@ -6,17 +6,16 @@
 
 use std::convert::Infallible;
 use std::io;
-use std::net::IpAddr;
 use std::time::Duration;
 
 use rustdds::no_key::{DataWriter, SerializerAdapter};
 use rustdds::policy::{Durability, History, Reliability};
 use rustdds::{
-    DataWriterStatus, DomainParticipant, DomainParticipantBuilder, QosPolicyBuilder,
-    RepresentationIdentifier, StatusEvented, TopicKind,
+    DataWriterStatus, DomainParticipant, QosPolicyBuilder, RepresentationIdentifier, StatusEvented,
+    TopicKind,
 };
 
-use super::dds::DiscoveryRange;
+use super::dds::{DiscoveryRange, participant};
 use super::types::{dds_topic_name, dds_type_name};
 
 /// Where the loop's commands go.
@@ -94,13 +93,7 @@ impl DdsPublisher {
         topic: &str,
         type_name: &str,
     ) -> io::Result<Self> {
-        let mut builder = DomainParticipantBuilder::new(domain);
-        if range == DiscoveryRange::Localhost {
-            builder = builder.with_only_networks([IpAddr::from([127, 0, 0, 1])]);
-        }
-        let participant = builder
-            .build()
-            .map_err(|e| other("cannot join the DDS domain", e))?;
+        let participant = participant(domain, range)?;
         let policies = QosPolicyBuilder::new()
             .reliability(Reliability::Reliable {
                 max_blocking_time: rustdds::Duration::from_millis(100),
