@@ -22,6 +22,7 @@ use nalgebra::Vector3;
 
 use super::safety::{Checked, Safety};
 use super::teleop::{Teleop, TeleopSettings};
+use crate::source::FaultCounts;
 
 /// The live loop's settings.
 #[derive(Debug, Clone, PartialEq)]
@@ -96,7 +97,8 @@ pub struct LiveController {
     last_sent: Option<Vec<f64>>,
     waypoint: u32,
     steps: u64,
-    holds: BTreeMap<String, u64>,
+    /// Holds by reason, shared with whoever reports them (the loop's source).
+    holds: FaultCounts,
 }
 
 impl std::fmt::Debug for LiveController {
@@ -148,7 +150,7 @@ impl LiveController {
             last_sent: None,
             waypoint: 0,
             steps: 0,
-            holds: BTreeMap::new(),
+            holds: FaultCounts::default(),
         })
     }
 
@@ -163,13 +165,18 @@ impl LiveController {
     }
 
     /// Holds so far by reason (`stalled`, `clutch`, `overrun`, `failed`, `refused`, `slowed`).
-    pub fn holds(&self) -> &BTreeMap<String, u64> {
-        &self.holds
+    pub fn holds(&self) -> BTreeMap<String, u64> {
+        self.holds.snapshot()
     }
 
-    fn count(&mut self, reason: &str) {
-        let key = reason.split(':').next().unwrap_or(reason).to_owned();
-        *self.holds.entry(key).or_insert(0) += 1;
+    /// The counter of the holds, shared: it goes on counting as the controller steps.
+    pub fn hold_counter(&self) -> FaultCounts {
+        self.holds.clone()
+    }
+
+    fn count(&self, reason: &str) {
+        self.holds
+            .add(reason.split(':').next().unwrap_or(reason), 1);
     }
 
     /// One step at `now_nanos` with the newest stylus sample (`(stamp ns, position mm)`, stylus
@@ -235,17 +242,15 @@ impl LiveController {
             }
         }
         if let Some(h) = &hold {
-            let h = h.clone();
-            self.count(&h);
+            self.count(h);
         }
-        let previous = self.last_sent.clone();
         let mut joint_command = joint_state(&self.q_sent, None, now_nanos);
-        if let Some(prev) = previous {
+        if let Some(prev) = &self.last_sent {
             let n = self.q_sent.len() / 2;
             joint_command.velocity = self
                 .q_sent
                 .iter()
-                .zip(&prev)
+                .zip(prev)
                 .enumerate()
                 .map(|(k, (a, b))| (a - b) / self.period_s * if k < n { 1e-3 } else { 1.0 })
                 .collect();

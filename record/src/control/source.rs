@@ -140,12 +140,14 @@ const LOOP_STEP: usize = 4;
 impl<S: CommandSink> ControlSource<S> {
     /// The loop of `live` at `rate_hz`, its inputs from `inputs`, its commands to `sink`.
     pub fn new(live: LiveController, rate_hz: f64, inputs: StylusTap, sink: S) -> Self {
+        // The controller's holds and the loop's own faults, in one counter.
+        let faults = live.hold_counter();
         Self {
             live,
             sink,
             inputs,
             period: Duration::from_secs_f64(1.0 / rate_hz),
-            faults: FaultCounts::default(),
+            faults,
         }
     }
 
@@ -177,7 +179,6 @@ impl<S: CommandSink> Source for ControlSource<S> {
     fn run(&mut self, out: &mut Publisher, stop: &StopSignal) -> Result<()> {
         let start = Instant::now();
         let mut k: u64 = 0;
-        let mut holds_seen = std::collections::BTreeMap::new();
         let mut last_sent: Option<Vec<f64>> = None;
         while !stop.is_stopped() {
             let due = start + self.period.mul_f64(k as f64);
@@ -236,13 +237,6 @@ impl<S: CommandSink> Source for ControlSource<S> {
                 measured_minus_command,
             };
             out.publish(LOOP_STEP, now_nanos, &record)?;
-            for (reason, &n) in self.live.holds() {
-                let seen = holds_seen.entry(reason.clone()).or_insert(0);
-                if n > *seen {
-                    self.faults.add(reason, n - *seen);
-                    *seen = n;
-                }
-            }
         }
         Ok(())
     }
