@@ -17,7 +17,7 @@ use ctr_record::camera::{CameraConfig, CameraSource, HttpUrl, MjpegStream};
 use ctr_record::{Clock, PipelineSettings, Recorder, StopSignal};
 
 /// Real JPEG frames: the first `n` of a bundled session's camera.
-fn frames(n: usize) -> Vec<Vec<u8>> {
+pub(crate) fn frames(n: usize) -> Vec<Vec<u8>> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../sample_logs/target1.mcap");
     let reader = SessionReader::open(&path).unwrap();
     reader

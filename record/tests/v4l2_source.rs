@@ -128,19 +128,6 @@ impl CaptureDevice for MockDevice {
     }
 }
 
-/// Real JPEG frames from a bundled session.
-fn jpegs(n: usize) -> Vec<Vec<u8>> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../sample_logs/target1.mcap");
-    SessionReader::open(&path)
-        .unwrap()
-        .decoded::<CompressedImage>("/cam_yz/image/compressed")
-        .unwrap()
-        .into_iter()
-        .take(n)
-        .map(|m| m.msg.data)
-        .collect()
-}
-
 fn frame(sequence: u32, timestamp_nanos: u64, clock: TimestampClock, data: &[u8]) -> Step {
     Step::Frame(Frame {
         meta: BufferMeta {
@@ -194,7 +181,7 @@ fn record<S: ctr_record::Source + 'static>(
 
 #[test]
 fn frames_are_recorded_as_the_driver_gave_them_with_drops_and_faults_counted() {
-    let f = jpegs(8);
+    let f = crate::camera::frames(8);
     let mono = TimestampClock::Monotonic;
     let mut padded = f[3].clone();
     padded.extend([0u8; 100]);
@@ -326,7 +313,7 @@ fn negotiation_refuses_a_camera_without_mjpeg_and_intrinsics_of_another_size() {
 
 #[test]
 fn an_unplugged_camera_is_lost_reopened_and_back() {
-    let f = jpegs(4);
+    let f = crate::camera::frames(4);
     let other = TimestampClock::Other;
     let seen = Arc::new(Mutex::new(Seen::default()));
     let first = MockDevice::new(
