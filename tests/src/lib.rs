@@ -13,8 +13,8 @@
 
 pub mod python;
 
-use std::path::PathBuf;
-use std::process::{Command, Output, Stdio};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
 use std::sync::{PoisonError, RwLock, RwLockReadGuard, RwLockWriteGuard};
 
 /// The path of workspace binary `name` (e.g. `ctr-replay`).
@@ -101,4 +101,45 @@ pub fn shared_cpu() -> RwLockReadGuard<'static, ()> {
 /// [`shared_cpu`] have finished, and no other test starts until it is dropped.
 pub fn exclusive_cpu() -> RwLockWriteGuard<'static, ()> {
     CPU.write().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// Starts `ctr-record session` on `config` (written to `dir/LAB.toml`) into
+/// `dir/session.mcap` for `duration_s`, quiet, with DDS discovery on loopback only
+/// (`ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`, no `ROS_DOMAIN_ID` from the caller). The child
+/// (output piped) and the file it writes.
+pub fn start_session(dir: &Path, config: &str, duration_s: f64) -> (Child, PathBuf) {
+    let path = dir.join("LAB.toml");
+    std::fs::write(&path, config).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let out = dir.join("session.mcap");
+    let child = Command::new(binary("ctr-record"))
+        .args(["session", "--config"])
+        .arg(&path)
+        .arg("--out")
+        .arg(&out)
+        .args(["--duration", &duration_s.to_string(), "-q"])
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .env_remove("ROS_DOMAIN_ID")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start ctr-record: {e}"));
+    (child, out)
+}
+
+/// Ends a session as an operator does, with Ctrl-C (SIGINT), and waits for it to succeed.
+pub fn interrupt(child: Child) {
+    let k = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap_or_else(|e| panic!("cannot run kill: {e}"));
+    assert!(k.success());
+    finish(child);
+}
+
+/// Waits for a session; it must succeed (its stderr shown otherwise).
+pub fn finish(child: Child) {
+    let o = child
+        .wait_with_output()
+        .unwrap_or_else(|e| panic!("ctr-record: {e}"));
+    assert!(o.status.success(), "ctr-record: {}", stderr(&o));
 }

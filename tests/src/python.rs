@@ -168,6 +168,24 @@ pub fn script_command(script: &str) -> Result<Command, String> {
     Ok(cmd)
 }
 
+/// Runs `tests/py/<script> args...` to its end and reads the one JSON line it prints; panics,
+/// with its output, when it fails or prints no JSON.
+pub fn run_json_script<S: AsRef<OsStr>>(script: &str, args: &[S]) -> Value {
+    let out = script_command(script)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run tests/py/{script}: {e}"));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{script} failed ({:?}): {text}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_str(text.trim()).unwrap_or_else(|e| panic!("{script}: {e}: {text}"))
+}
+
 /// Run `tests/py/<script> args...` with the reference interpreter; returns its output whatever
 /// its exit status (`Err` only when it cannot be started).
 pub fn run_script(script: &str, args: &[&OsStr]) -> Result<Output, String> {

@@ -6,22 +6,16 @@
 //! stylus's silence before and after holds the robot; Ctrl-C stops the sending with the file.
 
 use std::io::{BufRead, BufReader, Read};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 
 use ctr_formats::SessionReader;
 use ctr_formats::msgs::{JointState, PointStamped};
+use ctr_record::clock::system_now_nanos;
 use ctr_robot::{Model, TubeSet};
-use ctr_tests::python::{reference_python, script_command};
-use ctr_tests::{binary, scratch_dir, stderr};
+use ctr_tests::python::{reference_python, run_json_script, script_command};
+use ctr_tests::{interrupt, scratch_dir, start_session};
 use nalgebra::Vector3;
 use serde_json::{Value, json};
-
-fn now_nanos() -> u64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap()
-        .as_nanos() as u64
-}
 
 /// Joints (mm, rad) of a joint command (m, rad).
 fn q_of(m: &JointState) -> Vec<f64> {
@@ -65,7 +59,6 @@ fn the_loop_drives_a_cyclone_dds_motor_node_along_the_scaled_stylus_path() {
          1.0\n# Motors fast enough for what the controller asks (it turns a tube by up to 0.8 \
          rad in one step).\nmax_speed = [200, 200, 200, 100, 100, 100]\n"
     );
-    std::fs::write(dir.join("LAB.toml"), config).unwrap();
 
     let mut sub = script_command("ros2_sub.py")
         .unwrap_or_else(|e| panic!("{e}"))
@@ -78,42 +71,21 @@ fn the_loop_drives_a_cyclone_dds_motor_node_along_the_scaled_stylus_path() {
     let mut line = String::new();
     sub_out.read_line(&mut line).unwrap();
     assert_eq!(line.trim(), "ready");
-    let out = dir.join("session.mcap");
-    let at = now_nanos() + 6_000_000_000;
-    let session = Command::new(binary("ctr-record"))
-        .args(["session", "--config"])
-        .arg(dir.join("LAB.toml"))
-        .arg("--out")
-        .arg(&out)
-        .args(["--duration", "60", "-q"])
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .env_remove("ROS_DOMAIN_ID")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let peer = script_command("ros2_peer.py")
-        .unwrap_or_else(|e| panic!("{e}"))
-        .args([domain.to_string(), "--play".into()])
-        .arg(&script)
-        .args(["--at", &at.to_string()])
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&peer.stdout).into_owned();
-    assert!(
-        peer.status.success(),
-        "{text}{}",
-        String::from_utf8_lossy(&peer.stderr)
+    let at = system_now_nanos() + 6_000_000_000;
+    let (session, out) = start_session(&dir, &config, 60.0);
+    run_json_script(
+        "ros2_peer.py",
+        &[
+            domain.to_string(),
+            "--play".into(),
+            script.display().to_string(),
+            "--at".into(),
+            at.to_string(),
+        ],
     );
     // Stopped as an operator stops it, with Ctrl-C, after the stylus fell silent.
     std::thread::sleep(std::time::Duration::from_millis(1500));
-    let k = Command::new("kill")
-        .args(["-INT", &session.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(k.success());
-    let o = session.wait_with_output().unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    interrupt(session);
     let mut rest = String::new();
     sub_out.read_to_string(&mut rest).unwrap();
     let status = sub.wait().unwrap();

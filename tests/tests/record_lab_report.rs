@@ -12,7 +12,6 @@
 use std::io::{Read, Write};
 use std::net::TcpListener;
 use std::path::Path;
-use std::process::{Command, Stdio};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -20,18 +19,12 @@ use std::time::Duration;
 use ctr_formats::events::EventKind;
 use ctr_formats::msgs::{CameraCalibration, CompressedImage, JointState, OmniState, SessionEvent};
 use ctr_formats::{SessionReader, Stamped};
-use ctr_tests::python::{reference_python, script_command};
-use ctr_tests::{binary, run, scratch_dir, stderr};
+use ctr_record::clock::system_now_nanos;
+use ctr_tests::python::{reference_python, run_json_script};
+use ctr_tests::{finish, run, scratch_dir, start_session, stderr};
 use serde_json::{Value, json};
 
 use crate::ndi_fake::{FakeAurora, serve_on_pty};
-
-fn now_nanos() -> u64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap()
-        .as_nanos() as u64
-}
 
 /// Serves one client: the `background` frames (the phantom before the robot goes in) in a loop
 /// at 10 fps until `at_nanos`, then each of `frames` (offset from the start in ns, JPEG) at
@@ -55,7 +48,7 @@ fn camera(
                     boundary=boundarydonotcross\r\n\r\n";
         s.write_all(head.as_bytes()).unwrap();
         let send = |s: &mut std::net::TcpStream, f: &[u8]| {
-            let t = now_nanos();
+            let t = system_now_nanos();
             let part = format!(
                 "--boundarydonotcross\r\nContent-Type: image/jpeg\r\nContent-Length: {}\r\n\
                  X-Timestamp: {}.{:09}\r\n\r\n",
@@ -68,7 +61,7 @@ fn camera(
                 && s.write_all(b"\r\n").is_ok()
         };
         for f in background.iter().cycle() {
-            if now_nanos() + 100_000_000 >= at_nanos {
+            if system_now_nanos() + 100_000_000 >= at_nanos {
                 break;
             }
             if !send(&mut s, f) {
@@ -78,7 +71,7 @@ fn camera(
         }
         for (offset, f) in &frames {
             let due = at_nanos + offset;
-            let now = now_nanos();
+            let now = system_now_nanos();
             if due > now {
                 std::thread::sleep(Duration::from_nanos(due - now));
             }
@@ -105,6 +98,41 @@ fn window<M: ctr_formats::RosMessage>(
         .into_iter()
         .filter(|m| (from..to).contains(&m.log_time_nanos))
         .collect()
+}
+
+/// `session` replayed from its stylus through the QP shape controller with rendered frames into
+/// `replays`, then reported with that replay into `report`.
+fn replay_and_report(session: &Path, replays: &Path, report: &Path) {
+    let o = run(
+        "ctr-replay",
+        &[
+            "bag",
+            session.to_str().unwrap(),
+            "--out",
+            replays.to_str().unwrap(),
+            "--stylus-topic",
+            "/phantom/state",
+            "--controllers",
+            "qp-shape",
+            "--render",
+        ],
+        "",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stem = session.file_stem().unwrap().to_str().unwrap();
+    let replay = replays.join(format!("{stem}.qp-shape.mcap"));
+    let o = run(
+        "ctr-analyze",
+        &[
+            "report",
+            session.to_str().unwrap(),
+            replay.to_str().unwrap(),
+            "--out",
+            report.to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
 }
 
 /// The `runs.csv` rows of `run` for `camera` as (phase, frames, measured, mean px, max px).
@@ -186,7 +214,7 @@ fn a_lab_session_over_http_cameras_dds_and_ndi_is_recorded_replayed_and_measured
     let mut cameras = String::new();
     let stop = Arc::new(AtomicBool::new(false));
     let start_in = Duration::from_secs(8);
-    let at = now_nanos() + start_in.as_nanos() as u64;
+    let at = system_now_nanos() + start_in.as_nanos() as u64;
     let mut served = Vec::new();
     for name in ["cam_xz", "cam_yz"] {
         let frames: Vec<(u64, Vec<u8>)> =
@@ -229,39 +257,21 @@ fn a_lab_session_over_http_cameras_dds_and_ndi_is_recorded_replayed_and_measured
          {domain}\n",
         port.display()
     );
-    std::fs::write(dir.join("LAB.toml"), config).unwrap();
-    let out = dir.join("session.mcap");
     let seconds = start_in.as_secs_f64() + span_s + 1.0;
-    let session = Command::new(binary("ctr-record"))
-        .args(["session", "--config"])
-        .arg(dir.join("LAB.toml"))
-        .arg("--out")
-        .arg(&out)
-        .args(["--duration", &format!("{seconds:.1}"), "-q"])
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .env_remove("ROS_DOMAIN_ID")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let peer = script_command("ros2_peer.py")
-        .unwrap_or_else(|e| panic!("{e}"))
-        .args([domain.to_string(), "--play".into()])
-        .arg(&script)
-        .args(["--at", &at.to_string()])
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&peer.stdout).into_owned();
-    assert!(
-        peer.status.success(),
-        "{text}{}",
-        String::from_utf8_lossy(&peer.stderr)
+    let (session, out) = start_session(&dir, &config, seconds);
+    let played = run_json_script(
+        "ros2_peer.py",
+        &[
+            domain.to_string(),
+            "--play".into(),
+            script.display().to_string(),
+            "--at".into(),
+            at.to_string(),
+        ],
     );
-    let played: Value = serde_json::from_str(text.trim()).unwrap();
     // The peer matched and started on time.
     assert!(played["late_s"].as_f64().unwrap() < 0.05, "{played}");
-    let o = session.wait_with_output().unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    finish(session);
     stop.store(true, Ordering::SeqCst);
     stop_ndi.store(true, Ordering::SeqCst);
     ndi.join().unwrap();
@@ -336,72 +346,12 @@ fn a_lab_session_over_http_cameras_dds_and_ndi_is_recorded_replayed_and_measured
     );
     assert!(o.status.success(), "{}", stderr(&o));
 
-    let replays = dir.join("replays");
-    let o = run(
-        "ctr-replay",
-        &[
-            "bag",
-            marked.to_str().unwrap(),
-            "--out",
-            replays.to_str().unwrap(),
-            "--stylus-topic",
-            "/phantom/state",
-            "--controllers",
-            "qp-shape",
-            "--render",
-        ],
-        "",
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
     let report = dir.join("report");
-    let replay = replays.join("marked.qp-shape.mcap");
-    let o = run(
-        "ctr-analyze",
-        &[
-            "report",
-            marked.to_str().unwrap(),
-            replay.to_str().unwrap(),
-            "--out",
-            report.to_str().unwrap(),
-        ],
-        "",
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    replay_and_report(&marked, &dir.join("replays"), &report);
     // The bench session measured the same way: its stylus replayed through the same
     // controller, its frames against that replay's desired shape.
-    let bench_replays = dir.join("bench_replays");
-    let o = run(
-        "ctr-replay",
-        &[
-            "bag",
-            sample.to_str().unwrap(),
-            "--out",
-            bench_replays.to_str().unwrap(),
-            "--stylus-topic",
-            "/phantom/state",
-            "--controllers",
-            "qp-shape",
-            "--render",
-        ],
-        "",
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
     let own = dir.join("report_bench");
-    let o = run(
-        "ctr-analyze",
-        &[
-            "report",
-            sample.to_str().unwrap(),
-            bench_replays
-                .join("target1.qp-shape.mcap")
-                .to_str()
-                .unwrap(),
-            "--out",
-            own.to_str().unwrap(),
-        ],
-        "",
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    replay_and_report(&sample, &dir.join("bench_replays"), &own);
     for camera in ["cam_xz", "cam_yz"] {
         let lab = rows(&report, "marked.mcap", camera);
         let reference = rows(&own, "target1.mcap", camera);

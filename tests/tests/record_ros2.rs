@@ -14,8 +14,10 @@ use ctr_formats::SessionReader;
 use ctr_formats::msgs::{
     EmSample, Header, JointState, OmniState, Point, Pose, Quaternion, Time, Vector3,
 };
-use ctr_tests::python::{assert_readers_decode_all, reference_python, script_command};
-use ctr_tests::{binary, run, scratch_dir, stderr};
+use ctr_tests::python::{
+    assert_readers_decode_all, reference_python, run_json_script, script_command,
+};
+use ctr_tests::{binary, finish, interrupt, run, scratch_dir, start_session, stderr};
 use serde_json::Value;
 
 use crate::ndi_fake::{FakeAurora, serve_on_pty};
@@ -110,24 +112,6 @@ domain_id = {domain}
     )
 }
 
-/// Starts `ctr-record session` on `config` for `seconds`, discovery on loopback only.
-fn start_session(dir: &Path, config: &str, seconds: u32) -> (Child, std::path::PathBuf) {
-    let path = dir.join("LAB.toml");
-    std::fs::write(&path, config).unwrap();
-    let out = dir.join("session.mcap");
-    let child = Command::new(binary("ctr-record"))
-        .args(["session", "--config", path.to_str().unwrap(), "--out"])
-        .arg(&out)
-        .args(["--duration", &seconds.to_string(), "-q"])
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .env_remove("ROS_DOMAIN_ID")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    (child, out)
-}
-
 /// The interpreter with Cyclone DDS (the venv is made on first use, which may take minutes:
 /// before the session starts).
 fn python() -> std::path::PathBuf {
@@ -148,32 +132,9 @@ fn spawn_peer(domain: u32, seconds: u32, extra: &[&str]) -> Child {
 
 /// Runs the Cyclone DDS peer on `domain` for `seconds`; its JSON summary.
 fn run_peer(domain: u32, seconds: u32, extra: &[&str]) -> Value {
-    let out = spawn_peer(domain, seconds, extra)
-        .wait_with_output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "ros2_peer.py failed ({:?}): {text}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_str(text.trim()).unwrap_or_else(|e| panic!("{e}: {text}"))
-}
-
-/// Ends the session as an operator does, with Ctrl-C (SIGINT), and waits for it.
-fn interrupt(child: Child) {
-    let k = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(k.success());
-    finish(child);
-}
-
-fn finish(child: Child) {
-    let o = child.wait_with_output().unwrap();
-    assert!(o.status.success(), "ctr-record: {}", stderr(&o));
+    let mut args = vec![domain.to_string(), seconds.to_string()];
+    args.extend(extra.iter().map(|a| (*a).to_owned()));
+    run_json_script("ros2_peer.py", &args)
 }
 
 #[test]
@@ -184,7 +145,7 @@ fn every_message_of_a_reliable_cyclone_dds_peer_is_recorded_as_sent() {
     let (port, fake, stop, server) = serve_on_pty(FakeAurora::new("AURORA Rev 009"));
     let d = domain(0);
     // Stopped with Ctrl-C once the peer has every message acknowledged (60 s at most).
-    let (child, out) = start_session(&dir, &lab(d, Some(&port)), 60);
+    let (child, out) = start_session(&dir, &lab(d, Some(&port)), 60.0);
     let peer = run_peer(d, 10, &[]);
     interrupt(child);
     stop.store(true, Ordering::SeqCst);
@@ -300,7 +261,7 @@ fn a_best_effort_peer_is_matched_with_a_best_effort_reader() {
     let dir = scratch_dir("record_ros2_best_effort");
     python();
     let d = domain(1);
-    let (child, out) = start_session(&dir, &lab(d, None), 6);
+    let (child, out) = start_session(&dir, &lab(d, None), 6.0);
     let peer = run_peer(d, 2, &["--best-effort"]);
     finish(child);
     let reader = SessionReader::open(&out).unwrap();
