@@ -74,6 +74,15 @@ pub enum RecordError {
         /// The file.
         path: PathBuf,
     },
+    /// The live view could not listen or start.
+    #[error("live view at {addr}")]
+    Live {
+        /// The address asked for.
+        addr: std::net::SocketAddr,
+        /// The socket's error.
+        #[source]
+        source: std::io::Error,
+    },
     /// A pipeline thread panicked (a bug); the file is finished with what was written.
     #[error("the {0} thread stopped unexpectedly")]
     ThreadPanicked(String),

@@ -21,6 +21,7 @@ use crate::clock::{Clock, system_now_nanos};
 use crate::error::{RecordError, Result};
 use crate::igtl::{IgtlConfig, IgtlSource};
 use crate::lab::{CameraInput, CameraSourceConfig, LabConfig, SourceConfig};
+use crate::live::{LiveBinding, LiveSettings};
 use crate::marks::{ButtonMarks, KeyboardMarks, MarkLog};
 use crate::ndi::{NdiConfig, NdiSource, SerialPort};
 use crate::pipeline::{PipelineSettings, Recorder, RecordingReport, Snapshot};
@@ -50,6 +51,8 @@ pub struct LabRequest {
     pub force: bool,
     /// Take phase marks from the terminal's keys (standard input), as `[marks] keys` says.
     pub keyboard: bool,
+    /// Serve the session live to Foxglove ([`crate::live`]).
+    pub live: Option<LiveSettings>,
 }
 
 /// A checked session with its devices started, ready to record.
@@ -63,6 +66,8 @@ pub struct LabSession {
     marks: MarkLog,
     /// What negotiated devices set up, by source name.
     devices: BTreeMap<String, String>,
+    /// The live view's listener, bound before any device starts.
+    live: Option<LiveBinding>,
 }
 
 impl std::fmt::Debug for LabSession {
@@ -113,6 +118,16 @@ impl LabSession {
         let duration = duration_nanos(request.duration_s)?.map(Duration::from_nanos);
         check_output(&request.out, request.force)?;
         request.write.validate()?;
+        let live =
+            match &request.live {
+                Some(settings) => Some(LiveBinding::bind(settings.clone()).map_err(|source| {
+                    RecordError::Live {
+                        addr: settings.addr,
+                        source,
+                    }
+                })?),
+                None => None,
+            };
         let mut sources: Vec<Box<dyn Source>> = Vec::new();
         for (i, s) in config.sources.iter().enumerate() {
             let SourceConfig::Ndi(n) = s else {
@@ -210,7 +225,13 @@ impl LabSession {
             sources,
             marks,
             devices,
+            live,
         })
+    }
+
+    /// Where the live view listens, when it was asked for.
+    pub fn live_addr(&self) -> Option<std::net::SocketAddr> {
+        self.live.as_ref().map(LiveBinding::addr)
     }
 
     /// What each device that negotiates its format set up (`cam_yz` → `/dev/video0 (HD USB
@@ -320,6 +341,9 @@ impl LabSession {
         }
         for s in self.sources {
             recorder.add_source(s)?;
+        }
+        if let Some(live) = self.live {
+            recorder.serve_live(live);
         }
         if let Some(d) = self.duration {
             let s = stop.clone();

@@ -26,6 +26,7 @@ pub mod igtl;
 pub mod lab;
 pub mod lab_control;
 pub mod lab_session;
+pub mod live;
 pub mod marks;
 pub mod ndi;
 mod net;

@@ -15,6 +15,7 @@ use ctr_formats::{ChannelId, RecordingStats, SessionWriter, WriteSettings};
 
 use crate::clock::Clock;
 use crate::error::{RecordError, Result};
+use crate::live::{LiveBinding, LiveChannel, LiveServer};
 use crate::queue::{ChannelCounters, Doorbell, Encoded, Queue, bump};
 use crate::source::{ChannelSpec, EventSink, FaultCounts, Publisher, Source, StopSignal};
 
@@ -101,6 +102,9 @@ pub struct Recorder {
     faults: Vec<(String, FaultCounts)>,
     /// `/session/event`, when the recorder owns it ([`Recorder::add_session_events`]).
     events: Option<EventSink>,
+    /// The live view's listener until `run` starts it, then the server.
+    live: Option<LiveBinding>,
+    live_server: Option<LiveServer>,
 }
 
 impl std::fmt::Debug for Recorder {
@@ -132,6 +136,8 @@ impl Recorder {
             sources: Vec::new(),
             faults: Vec::new(),
             events: None,
+            live: None,
+            live_server: None,
         })
     }
 
@@ -156,6 +162,12 @@ impl Recorder {
     ) -> Result<()> {
         self.writer.attach(name, media_type, log_time_nanos, data)?;
         Ok(())
+    }
+
+    /// Serve the recording live on `binding` while it runs ([`crate::live`]): every message
+    /// written is offered to the viewers after it is in the file's buffer.
+    pub fn serve_live(&mut self, binding: LiveBinding) {
+        self.live = Some(binding);
     }
 
     /// Register `/session/event` as the recorder's own channel, on which every source added
@@ -279,6 +291,14 @@ impl Recorder {
         let mut sources = std::mem::take(&mut self.sources);
         let queues: Vec<Arc<Queue>> = sources.iter().map(|s| Arc::clone(&s.queue)).collect();
         let event_queue = self.events.as_ref().map(|e| Arc::clone(&e.queue));
+        if let Some(binding) = self.live.take() {
+            let channels = self.channels.iter().map(|(c, _)| live_channel(c)).collect();
+            let addr = binding.addr();
+            let server = binding
+                .start(channels)
+                .map_err(|source| RecordError::Live { addr, source })?;
+            self.live_server = Some(server);
+        }
         let (written, source_errors) = std::thread::scope(|scope| {
             let threads = spawn_sources(scope, &mut sources, stop);
             let written =
@@ -364,6 +384,9 @@ impl Recorder {
             let c = &self.counters[m.channel];
             bump(&c.written, 1);
             bump(&c.bytes, m.data.len() as u64);
+            if let Some(live) = &self.live_server {
+                live.offer(m.channel, m.log_time_nanos, &m.data);
+            }
         }
         Ok(())
     }
@@ -374,6 +397,11 @@ impl Recorder {
         for ch in &snapshot.channels {
             stats.record(&ch.topic, ch.written, ch.dropped);
         }
+        // The viewers' counts so far; they are said goodbye once the file is finished.
+        let live = self.live_server.take();
+        if let Some(live) = &live {
+            self.faults.push(("live".into(), live.counts().clone()));
+        }
         for (source, counts) in &self.faults {
             for (kind, n) in counts.snapshot() {
                 stats.faults.insert(format!("{source}.{kind}"), n);
@@ -382,7 +410,29 @@ impl Recorder {
         self.writer
             .write_metadata(ctr_formats::RECORDING_STATS, &stats.to_entries())?;
         self.writer.finish()?;
+        if let Some(live) = live {
+            live.shutdown();
+        }
         Ok(self.path)
+    }
+}
+
+/// A channel as the live view advertises it: the file's type and schema; the topics the table
+/// publishes once are latched.
+fn live_channel(spec: &ChannelSpec) -> LiveChannel {
+    use ctr_formats::topics::Rate;
+    let schema_name = ctr_formats::dynamic::parse::split_type_name(spec.type_name).map_or_else(
+        || spec.type_name.to_owned(),
+        |(p, t)| format!("{p}/msg/{t}"),
+    );
+    let schema = ctr_formats::schema::schema_text(&schema_name).unwrap_or_default();
+    let latched = ctr_formats::topics::topic_spec(&spec.topic)
+        .is_some_and(|t| matches!(t.rate, Rate::Once | Rate::OnceAndOnChange));
+    LiveChannel {
+        topic: spec.topic.clone(),
+        schema_name,
+        schema,
+        latched,
     }
 }
 

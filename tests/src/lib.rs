@@ -11,6 +11,7 @@
 //! `deps/` folder. A package that lost its integration tests would leave its binary unbuilt
 //! (or stale); `cargo test -p ctr-tests` alone builds none of them.
 
+pub mod mjpeg;
 pub mod python;
 
 use std::path::{Path, PathBuf};
@@ -108,6 +109,16 @@ pub fn exclusive_cpu() -> RwLockWriteGuard<'static, ()> {
 /// (`ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`, no `ROS_DOMAIN_ID` from the caller). The child
 /// (output piped) and the file it writes.
 pub fn start_session(dir: &Path, config: &str, duration_s: f64) -> (Child, PathBuf) {
+    start_session_with(dir, config, duration_s, &[])
+}
+
+/// [`start_session`] with more options of `ctr-record session` (`--live ADDR`, say).
+pub fn start_session_with(
+    dir: &Path,
+    config: &str,
+    duration_s: f64,
+    extra: &[&str],
+) -> (Child, PathBuf) {
     let path = dir.join("LAB.toml");
     std::fs::write(&path, config).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let out = dir.join("session.mcap");
@@ -117,6 +128,7 @@ pub fn start_session(dir: &Path, config: &str, duration_s: f64) -> (Child, PathB
         .arg("--out")
         .arg(&out)
         .args(["--duration", &duration_s.to_string(), "-q"])
+        .args(extra)
         .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         .env_remove("ROS_DOMAIN_ID")
         .stdout(Stdio::piped())

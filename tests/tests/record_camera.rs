@@ -1,56 +1,14 @@
 //! `ctr-record session` and `probe` with an MJPEG camera: an HTTP server of ours on loopback
-//! (a fake, serving what mjpg-streamer serves) streaming the bench's JPEG frames at 30 fps.
+//! (a fake, `ctr_tests::mjpeg`, serving what mjpg-streamer serves) streaming the bench's JPEG frames at 30 fps.
 
-use std::io::{Read, Write};
-use std::net::TcpListener;
 use std::path::Path;
 use std::process::Command;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
 
 use ctr_formats::SessionReader;
 use ctr_formats::msgs::{CameraInfo, CompressedImage};
 use ctr_tests::{binary, scratch_dir, stderr};
-
-/// Serves `frames` in a loop at 30 fps to every client until `stop`; the stream's URL.
-fn camera(frames: Arc<Vec<Vec<u8>>>, stop: Arc<AtomicBool>) -> String {
-    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
-    let url = format!("http://{}/?action=stream", listener.local_addr().unwrap());
-    std::thread::spawn(move || {
-        for conn in listener.incoming() {
-            let Ok(mut s) = conn else { return };
-            let (frames, stop) = (Arc::clone(&frames), Arc::clone(&stop));
-            std::thread::spawn(move || {
-                let mut req = [0u8; 1024];
-                let _ = s.read(&mut req);
-                let head = "HTTP/1.0 200 OK\r\nContent-Type: multipart/x-mixed-replace;\
-                            boundary=boundarydonotcross\r\n\r\n";
-                if s.write_all(head.as_bytes()).is_err() {
-                    return;
-                }
-                for f in frames.iter().cycle() {
-                    if stop.load(Ordering::SeqCst) {
-                        return;
-                    }
-                    let part = format!(
-                        "--boundarydonotcross\r\nContent-Type: image/jpeg\r\nContent-Length: \
-                         {}\r\n\r\n",
-                        f.len()
-                    );
-                    if s.write_all(part.as_bytes()).is_err()
-                        || s.write_all(f).is_err()
-                        || s.write_all(b"\r\n").is_err()
-                    {
-                        return;
-                    }
-                    std::thread::sleep(Duration::from_millis(33));
-                }
-            });
-        }
-    });
-    url
-}
 
 #[test]
 fn a_session_records_an_mjpeg_camera_and_probe_sees_it() {
@@ -66,7 +24,7 @@ fn a_session_records_an_mjpeg_camera_and_probe_sees_it() {
         .map(|m| m.msg.data)
         .collect();
     let stop = Arc::new(AtomicBool::new(false));
-    let url = camera(Arc::new(frames.clone()), Arc::clone(&stop));
+    let url = ctr_tests::mjpeg::serve_loop(Arc::new(frames.clone()), Arc::clone(&stop));
     let config = dir.join("LAB.toml");
     let lab = format!(
         "[session]\noperator = \"A\"\nphantom = \"P\"\ntarget = \"T\"\n\n[[source]]\nkind = \

@@ -38,6 +38,13 @@ pub struct SessionCli {
     /// standard input is a terminal and the recorder runs in its foreground.
     #[arg(long)]
     no_keys: bool,
+    /// Serve the session live to Foxglove while it records (Foxglove WebSocket protocol, on
+    /// a loopback address; default 127.0.0.1:8765). In Foxglove: Open connection > Foxglove
+    /// WebSocket > ws://127.0.0.1:8765, then import the layout foxglove/ctr-session.json.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1,
+          default_missing_value = ctr_record::live::DEFAULT_ADDR,
+          value_parser = ctr_record::live::parse_addr)]
+    live: Option<std::net::SocketAddr>,
 }
 
 /// A library error as the user gave it.
@@ -64,6 +71,11 @@ pub fn run(a: SessionCli) -> anyhow::Result<ExitCode> {
         },
         force: a.force,
         keyboard: !a.no_keys && ctr_record::marks::stdin_is_interactive(),
+        live: a.live.map(|addr| {
+            let mut s = ctr_record::live::LiveSettings::at(addr);
+            s.metadata = vec![("out".into(), a.out.display().to_string())];
+            s
+        }),
     };
     // Devices are started here, before the file exists.
     let session = LabSession::new(request).map_err(with_flag)?;
@@ -71,6 +83,10 @@ pub fn run(a: SessionCli) -> anyhow::Result<ExitCode> {
         for (camera, note) in session.device_notes() {
             eprintln!("{camera}: {note}");
         }
+    }
+    if let Some(addr) = session.live_addr() {
+        // Printed even with --quiet: a script that asked for port 0 needs the port.
+        eprintln!("live view: ws://{addr} (Foxglove: Open connection > Foxglove WebSocket)");
     }
     let stop = StopSignal::new();
     ctr_record::signals::install(&stop)?;
@@ -145,6 +161,27 @@ mod tests {
         .unwrap();
         assert_eq!(a.duration, Some(10.0));
         assert!(a.force && a.quiet);
+        assert_eq!(a.live, None);
+        let live = |extra: &[&str]| {
+            let mut args = vec!["--config", "L", "--out", "s"];
+            args.extend_from_slice(extra);
+            parse(&args).map(|a| a.live.map(|l| l.to_string()))
+        };
+        assert_eq!(
+            live(&["--live"]).unwrap().as_deref(),
+            Some("127.0.0.1:8765")
+        );
+        assert_eq!(
+            live(&["--live", "--force"]).unwrap().as_deref(),
+            Some("127.0.0.1:8765")
+        );
+        assert_eq!(
+            live(&["--live", "[::1]:9000"]).unwrap().as_deref(),
+            Some("[::1]:9000")
+        );
+        let err = live(&["--live", "0.0.0.0:8765"]).unwrap_err();
+        assert_eq!(err.kind(), ErrorKind::ValueValidation);
+        assert!(err.to_string().contains("not a loopback address"), "{err}");
         let kind = |args: &[&str]| parse(args).unwrap_err().kind();
         assert_eq!(
             kind(&["--out", "s.mcap"]),
