@@ -11,6 +11,7 @@ mod camera;
 mod lab;
 mod live_control;
 mod ndi;
+#[allow(dead_code)] // ctr-bench serve uses more of the fake than these tests.
 mod ndi_fake;
 mod ndi_pty;
 mod ndi_source;

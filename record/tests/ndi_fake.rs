@@ -8,6 +8,9 @@
 //!
 //! Agreeing with it proves only that the crate agrees with my reading of the protocol; no
 //! real tracker was involved.
+//!
+//! `ctr-bench serve` uses this same file as the simulated bench's tracker (included by path in
+//! `bench-serve/src/tracker.rs`), with the bench's EM tip as its [`PoseSource`].
 
 use std::collections::{BTreeMap, VecDeque};
 use std::io;
@@ -76,6 +79,10 @@ pub struct Script {
     pub restart_at: Option<usize>,
 }
 
+/// Where the fake's poses come from instead of [`FakeAurora::pose`]: handle and frame number
+/// to the pose, `None` for a tool that is missing (out of the field).
+pub type PoseSource = Box<dyn FnMut(u8, u32) -> Option<FakePose> + Send>;
+
 /// The fake tracker.
 pub struct FakeAurora {
     /// The device's rate and the host's (set through the transport).
@@ -104,6 +111,8 @@ pub struct FakeAurora {
     pub frames_sent: Vec<u32>,
     /// When each frame's first intact reply was sent (wall clock, ns since 1970).
     pub sent_at_nanos: BTreeMap<u32, u64>,
+    /// The poses reported, when not the helix of [`FakeAurora::pose`] (the bench's EM tip).
+    pub poses: Option<PoseSource>,
 }
 
 impl FakeAurora {
@@ -131,7 +140,14 @@ impl FakeAurora {
             reported: BTreeMap::new(),
             frames_sent: Vec::new(),
             sent_at_nanos: BTreeMap::new(),
+            poses: None,
         }
+    }
+
+    /// The fake with one tool only, on port handle 0x0A.
+    pub fn one_tool(mut self) -> Self {
+        self.ports.retain(|h, _| *h == 0x0A);
+        self
     }
 
     /// The fake as if left at `bps` by an earlier session (it ignores 9600 bit/s commands).
@@ -177,7 +193,8 @@ impl FakeAurora {
             return self.error(0x03);
         };
         let text = String::from_utf8_lossy(text).into_owned();
-        let given = String::from_utf8_lossy(&line[text.len()..]).into_owned();
+        let given =
+            String::from_utf8_lossy(line.get(text.len()..).unwrap_or_default()).into_owned();
         if u16::from_str_radix(&given, 16).ok() != Some(crc(text.as_bytes())) {
             return self.error(0x04);
         }
@@ -314,15 +331,18 @@ impl FakeAurora {
             .collect();
         let second = enabled.get(1).copied();
         let first = enabled.first().copied();
-        let readings: Vec<(u8, Option<FakePose>, u32)> = enabled
-            .iter()
-            .map(|&h| {
-                let missing = Some(h) == second && self.script.missing_frames.contains(&f);
-                let oov = Some(h) == first && self.script.out_of_volume_frames.contains(&f);
-                let status = 0x31 | if oov { 0x40 } else { 0 };
-                (h, (!missing).then(|| Self::pose(h, f)), status)
-            })
-            .collect();
+        let mut readings: Vec<(u8, Option<FakePose>, u32)> = Vec::new();
+        for &h in &enabled {
+            let missing = Some(h) == second && self.script.missing_frames.contains(&f);
+            let oov = Some(h) == first && self.script.out_of_volume_frames.contains(&f);
+            let status = 0x31 | if oov { 0x40 } else { 0 };
+            let pose = match (&mut self.poses, missing) {
+                (_, true) => None,
+                (Some(source), false) => source(h, f),
+                (None, false) => Some(Self::pose(h, f)),
+            };
+            readings.push((h, pose, status));
+        }
         if !corrupt {
             self.frames_sent.push(f);
             let now = std::time::SystemTime::now()

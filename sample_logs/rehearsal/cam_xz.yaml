@@ -1,0 +1,21 @@
+# The simulated camera cam_xz's pinhole intrinsics (ctr-bench rehearsal-files).
+image_width: 640
+image_height: 360
+camera_name: cam_xz
+camera_matrix:
+  rows: 3
+  cols: 3
+  data: [1600.0, 0.0, 319.5, 0.0, 1600.0, 179.5, 0.0, 0.0, 1.0]
+distortion_model: plumb_bob
+distortion_coefficients:
+  rows: 1
+  cols: 5
+  data: [0.0, 0.0, 0.0, 0.0, 0.0]
+rectification_matrix:
+  rows: 3
+  cols: 3
+  data: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+projection_matrix:
+  rows: 3
+  cols: 4
+  data: [1600.0, 0.0, 319.5, 0.0, 0.0, 1600.0, 179.5, 0.0, 0.0, 0.0, 1.0, 0.0]
