@@ -7,7 +7,8 @@ Touch driver and a motor node publish, on loopback only (no multicast; discovery
     ros2_peer.py DOMAIN --play FILE --at EPOCH_NS
 
 With --play, FILE is JSON {"omni": [[t_s, x, y, z, qx, qy, qz, qw], ...], "joint": [[t_s, l1,
-l2, l3, a1, a2, a3], ...]} (m, rad): each message is published at EPOCH_NS + t_s on the
+l2, l3, a1, a2, a3], ...]} (m, rad), and optionally "button": [[t_s, grey, white], ...]
+(`OmniButtonEvent` on /phantom/button): each message is published at EPOCH_NS + t_s on the
 system clock, stamped then (a recorded stylus and motor node played back); the JSON line then
 says how late after EPOCH_NS the first message went ("late_s", negative when early).
 
@@ -95,6 +96,12 @@ class OmniState(IdlStruct, typename="omni_msgs::msg::dds_::OmniState_"):
 
 
 @dataclass
+class OmniButtonEvent(IdlStruct, typename="omni_msgs::msg::dds_::OmniButtonEvent_"):
+    grey_button: int32
+    white_button: int32
+
+
+@dataclass
 class JointState(IdlStruct, typename="sensor_msgs::msg::dds_::JointState_"):
     header: Header
     name: sequence[str]
@@ -138,13 +145,18 @@ def play(domain, path, at_ns):
     dp = DomainParticipant(domain)
     omni = DataWriter(dp, Topic(dp, "rt/phantom/state", OmniState), qos=qos)
     joints = DataWriter(dp, Topic(dp, "rt/ctr/joint_state", JointState), qos=qos)
+    writers = [omni, joints]
+    if "button" in script:
+        button = DataWriter(dp, Topic(dp, "rt/phantom/button", OmniButtonEvent), qos=qos)
+        writers.append(button)
     start = time.monotonic()
-    while not (omni.get_matched_subscriptions() and joints.get_matched_subscriptions()):
+    while not all(w.get_matched_subscriptions() for w in writers):
         if time.monotonic() - start > 20:
             print(json.dumps({"error": "no reader matched within 20 s"}), flush=True)
             sys.exit(3)
         time.sleep(0.01)
     events = [(t, 0, row) for t, *row in script["omni"]] + [(t, 1, row) for t, *row in script["joint"]]
+    events += [(t, 2, row) for t, *row in script.get("button", [])]
     events.sort(key=lambda e: (e[0], e[1]))
     late = None
     for t, kind, row in events:
@@ -166,10 +178,13 @@ def play(domain, path, at_ns):
                     Vector3(0.0, 0.0, 0.0), Vector3(0.0, 0.0, 0.0),
                 )
             )
-        else:
+        elif kind == 1:
             joints.write(JointState(header, ["l1", "l2", "l3", "a1", "a2", "a3"], row, [], []))
-    omni.wait_for_acks(10_000_000_000)
-    joints.wait_for_acks(10_000_000_000)
+        else:
+            grey, white = row
+            button.write(OmniButtonEvent(int(grey), int(white)))
+    for w in writers:
+        w.wait_for_acks(10_000_000_000)
     print(
         json.dumps({"omni": len(script["omni"]), "joint": len(script["joint"]), "late_s": late}),
         flush=True,

@@ -11,6 +11,7 @@
 //! `deps/` folder. A package that lost its integration tests would leave its binary unbuilt
 //! (or stale); `cargo test -p ctr-tests` alone builds none of them.
 
+pub mod control_loop;
 pub mod mjpeg;
 pub mod python;
 

@@ -5,15 +5,11 @@
 //! records; put through the kinematics they bring the tip to the scaled stylus path; the
 //! stylus's silence before and after holds the robot; Ctrl-C stops the sending with the file.
 
-use std::io::{BufRead, BufReader, Read};
-use std::process::Stdio;
-
 use ctr_formats::SessionReader;
 use ctr_formats::msgs::{JointState, PointStamped};
-use ctr_record::clock::system_now_nanos;
 use ctr_robot::{Model, TubeSet};
-use ctr_tests::python::{reference_python, run_json_script, script_command};
-use ctr_tests::{interrupt, scratch_dir, start_session};
+use ctr_tests::python::reference_python;
+use ctr_tests::scratch_dir;
 use nalgebra::Vector3;
 use serde_json::{Value, json};
 
@@ -60,42 +56,8 @@ fn the_loop_drives_a_cyclone_dds_motor_node_along_the_scaled_stylus_path() {
          rad in one step).\nmax_speed = [200, 200, 200, 100, 100, 100]\n"
     );
 
-    let mut sub = script_command("ros2_sub.py")
-        .unwrap_or_else(|e| panic!("{e}"))
-        .args([domain.to_string(), "1000000".into(), "40".into()])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut sub_out = BufReader::new(sub.stdout.take().unwrap());
-    let mut line = String::new();
-    sub_out.read_line(&mut line).unwrap();
-    assert_eq!(line.trim(), "ready");
-    let at = system_now_nanos() + 6_000_000_000;
-    let (session, out) = start_session(&dir, &config, 60.0);
-    run_json_script(
-        "ros2_peer.py",
-        &[
-            domain.to_string(),
-            "--play".into(),
-            script.display().to_string(),
-            "--at".into(),
-            at.to_string(),
-        ],
-    );
-    // Stopped as an operator stops it, with Ctrl-C, after the stylus fell silent.
-    std::thread::sleep(std::time::Duration::from_millis(1500));
-    interrupt(session);
-    let mut rest = String::new();
-    sub_out.read_to_string(&mut rest).unwrap();
-    let status = sub.wait().unwrap();
-    let mut err = String::new();
-    sub.stderr.take().unwrap().read_to_string(&mut err).unwrap();
-    assert!(status.success(), "ros2_sub.py: {rest}{err}");
-    let got: Value = {
-        let json_line = rest.lines().last().unwrap_or_default();
-        serde_json::from_str(json_line).unwrap_or_else(|e| panic!("{e}: {rest}"))
-    };
+    let run = ctr_tests::control_loop::drive(&dir, domain, &config, &script);
+    let (got, out) = (run.received, run.out);
 
     let reader = SessionReader::open(&out).unwrap();
     let meta = reader.session_metadata().unwrap().unwrap();
