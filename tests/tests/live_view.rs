@@ -42,15 +42,7 @@ fn a_viewer_gets_the_files_bytes_and_a_stalled_one_is_dropped_without_a_loss() {
     let _cpu = ctr_tests::shared_cpu();
     let dir = scratch_dir("live_view");
     reference_python().unwrap_or_else(|e| panic!("{e}"));
-    let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("../sample_logs/target1.mcap");
-    let frames: Vec<Vec<u8>> = SessionReader::open(&sample)
-        .unwrap()
-        .decoded::<CompressedImage>("/cam_xz/image/compressed")
-        .unwrap()
-        .into_iter()
-        .take(30)
-        .map(|m| m.msg.data)
-        .collect();
+    let frames = crate::record_camera::sample_frames("cam_xz", 30);
     let stop = Arc::new(AtomicBool::new(false));
     let url = ctr_tests::mjpeg::serve_loop(Arc::new(frames.clone()), Arc::clone(&stop));
     std::fs::write(

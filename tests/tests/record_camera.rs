@@ -10,19 +10,24 @@ use ctr_formats::SessionReader;
 use ctr_formats::msgs::{CameraInfo, CompressedImage};
 use ctr_tests::{binary, scratch_dir, stderr};
 
+/// The first `n` JPEG frames of `camera` in the bundled `sample_logs/target1.mcap`.
+pub fn sample_frames(camera: &str, n: usize) -> Vec<Vec<u8>> {
+    let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("../sample_logs/target1.mcap");
+    SessionReader::open(&sample)
+        .unwrap()
+        .decoded::<CompressedImage>(&format!("/{camera}/image/compressed"))
+        .unwrap()
+        .into_iter()
+        .take(n)
+        .map(|m| m.msg.data)
+        .collect()
+}
+
 #[test]
 fn a_session_records_an_mjpeg_camera_and_probe_sees_it() {
     let _cpu = ctr_tests::shared_cpu();
     let dir = scratch_dir("record_camera");
-    let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("../sample_logs/target1.mcap");
-    let frames: Vec<Vec<u8>> = SessionReader::open(&sample)
-        .unwrap()
-        .decoded::<CompressedImage>("/cam_xz/image/compressed")
-        .unwrap()
-        .into_iter()
-        .take(10)
-        .map(|m| m.msg.data)
-        .collect();
+    let frames = sample_frames("cam_xz", 10);
     let stop = Arc::new(AtomicBool::new(false));
     let url = ctr_tests::mjpeg::serve_loop(Arc::new(frames.clone()), Arc::clone(&stop));
     let config = dir.join("LAB.toml");

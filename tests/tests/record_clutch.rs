@@ -13,16 +13,9 @@ use ctr_robot::{JointLimits, Model, TubeSet};
 use ctr_tests::python::reference_python;
 use ctr_tests::scratch_dir;
 use nalgebra::Vector3;
-use serde_json::{Value, json};
 
-/// Joints (mm, rad) of a command (m, rad).
-fn q_of(position: &[f64]) -> Vec<f64> {
-    position
-        .iter()
-        .enumerate()
-        .map(|(k, v)| if k < 3 { v * 1e3 } else { *v })
-        .collect()
-}
+use crate::record_control::q_of;
+use serde_json::{Value, json};
 
 /// The stylus (mm, stylus frame) at `t` s of the script.
 fn stylus_mm(t: f64) -> Vector3<f64> {

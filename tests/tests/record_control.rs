@@ -13,9 +13,9 @@ use ctr_tests::scratch_dir;
 use nalgebra::Vector3;
 use serde_json::{Value, json};
 
-/// Joints (mm, rad) of a joint command (m, rad).
-fn q_of(m: &JointState) -> Vec<f64> {
-    m.position
+/// Joints (mm, rad) of a joint command's positions (m, rad).
+pub fn q_of(position: &[f64]) -> Vec<f64> {
+    position
         .iter()
         .enumerate()
         .map(|(k, v)| if k < 3 { v * 1e3 } else { *v })
@@ -108,7 +108,7 @@ fn the_loop_drives_a_cyclone_dds_motor_node_along_the_scaled_stylus_path() {
     let errors: Vec<f64> = commands
         .iter()
         .zip(&tips)
-        .map(|(q, t)| (tip_of(&q_of(&q.msg)) - mm(&t.msg)).norm())
+        .map(|(q, t)| (tip_of(&q_of(&q.msg.position)) - mm(&t.msg)).norm())
         .collect();
     let mut sorted = errors.clone();
     sorted.sort_by(f64::total_cmp);
@@ -121,6 +121,21 @@ fn the_loop_drives_a_cyclone_dds_motor_node_along_the_scaled_stylus_path() {
     assert!(p95 < 0.5, "p95 {p95} mm");
     // The held end: the last command's tip where the last tip command is.
     assert!(errors.last().unwrap() < &0.5, "{:?}", errors.last());
+    // The modelled backbone, every other step at 50 Hz, ends at the tip of the command sent
+    // with it.
+    let backbones = reader
+        .decoded::<ctr_formats::msgs::Path>("/ctr/backbone")
+        .unwrap();
+    assert_eq!(backbones.len(), commands.len().div_ceil(2));
+    for (b, c) in backbones.iter().zip(commands.iter().step_by(2)) {
+        assert_eq!(b.msg.header.stamp, c.msg.header.stamp);
+        let end = &b.msg.poses.last().unwrap().pose.position;
+        let end_mm = Vector3::new(end.x, end.y, end.z) * 1e3;
+        assert!(
+            (end_mm - tip_of(&q_of(&c.msg.position))).norm() < 0.01,
+            "{end_mm}"
+        );
+    }
     // Each step's record: timing, hold, the measured joints (the peer's, constant) against
     // the command before them.
     let loop_steps = reader

@@ -100,14 +100,9 @@ fn a_rehearsal_on_the_served_bench_is_recorded_replayed_and_reported() {
     let commands = reader.decoded::<JointState>("/ctr/joint_command").unwrap();
     assert!(commands.len() > 2000, "{}", commands.len());
     for c in &commands {
-        let q: Vec<f64> = c
-            .msg
-            .position
-            .iter()
-            .enumerate()
-            .map(|(k, v)| if k < 3 { v * 1e3 } else { *v })
-            .collect();
-        limits.check(&q).unwrap();
+        limits
+            .check(&crate::record_control::q_of(&c.msg.position))
+            .unwrap();
     }
     // The loop closes: from navigation on, the EM tip (what the robot did, with 0.1 mm of
     // tracker noise) is at the tip command of the step before it.

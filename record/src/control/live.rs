@@ -3,7 +3,8 @@
 //! and the replayer run) towards it with the desired shape from the smoothed commands, and the
 //! result through [`Safety`] before it may be sent. Each step gives the messages the bench
 //! writes: `/ctr/tip_command`, `/ctr/controller_step` (when the controller ran),
-//! `/ctr/joint_command` and, at the desired-shape rate, `/ctr/desired_shape`.
+//! `/ctr/joint_command`, at the desired-shape rate `/ctr/desired_shape`, and at the backbone
+//! rate `/ctr/backbone` (the model at the joints sent, sampled as the bench samples it).
 //!
 //! The robot holds (the last command is sent again) when the stylus has not started or has
 //! stalled, the clutch is released, the controller fails, its step took longer than the
@@ -13,7 +14,10 @@
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
+use ctr_bench::Backbone;
 use ctr_bench::motion::Smoother;
+use ctr_bench::outputs::backbone_path;
+use ctr_bench::scene::BACKBONE_SPACING_MM;
 use ctr_formats::msgs::{ControllerStep, Header, JointState, Path, PointStamped};
 use ctr_formats::topics::FRAME_ROBOT;
 use ctr_robot::msgs::{desired_path, failed_step_message, joint_state, point_m, step_message};
@@ -35,6 +39,9 @@ pub struct LiveSettings {
     pub rate_hz: f64,
     /// `/ctr/desired_shape` messages per second.
     pub desired_rate_hz: f64,
+    /// `/ctr/backbone` messages per second, at least (the modelled backbone at the joints
+    /// sent, every whole number of steps).
+    pub backbone_rate_hz: f64,
     /// Time constant of the smoothing of the commands into the desired shape (s).
     pub desired_smoothing_s: f64,
     /// Stylus to tip.
@@ -54,6 +61,7 @@ impl LiveSettings {
             settings: ControllerSettings::paper(tube_set, n),
             rate_hz: 100.0,
             desired_rate_hz: 5.0,
+            backbone_rate_hz: 20.0,
             desired_smoothing_s: 0.1,
             teleop: TeleopSettings::default(),
             max_speed: None,
@@ -73,6 +81,8 @@ pub struct LiveStep {
     pub joint_command: JointState,
     /// `/ctr/desired_shape`, when one is due.
     pub desired_shape: Option<Path>,
+    /// `/ctr/backbone` at the joints sent (as the bench writes it), when one is due.
+    pub backbone: Option<Path>,
     /// Why the robot held, if it did (`stalled`, `clutch`, `overrun`, `failed: ...`).
     pub hold: Option<String>,
     /// How many times the step was shortened to keep to the speed limits, if it was.
@@ -91,6 +101,7 @@ pub struct LiveController {
     safety: Safety,
     period_s: f64,
     desired_every: u64,
+    backbone_every: u64,
     hold_on_overrun: bool,
     q_sent: Vec<f64>,
     /// What the previous step sent, for the joint velocities.
@@ -145,6 +156,8 @@ impl LiveController {
             safety,
             period_s: 1.0 / s.rate_hz,
             desired_every: (s.rate_hz / s.desired_rate_hz).round().max(1.0) as u64,
+            // At least the rate asked for (every other step at 50 Hz, every fifth at 100).
+            backbone_every: (s.rate_hz / s.backbone_rate_hz).floor().max(1.0) as u64,
             hold_on_overrun: s.hold_on_overrun,
             q_sent: q_init.to_vec(),
             last_sent: None,
@@ -258,12 +271,18 @@ impl LiveController {
         self.last_sent = Some(self.q_sent.clone());
         let desired_shape = (self.steps % self.desired_every == 0)
             .then(|| desired_path(self.control.desired(), now_nanos));
+        // The model at the joints sent (not evaluable: none this time, the loop goes on).
+        let backbone = (self.steps % self.backbone_every == 0)
+            .then(|| Backbone::from_model(self.model, &self.q_sent, None, BACKBONE_SPACING_MM))
+            .and_then(Result::ok)
+            .map(|(b, _)| backbone_path(&b, now_nanos));
         self.steps += 1;
         LiveStep {
             tip_command,
             controller_step,
             joint_command,
             desired_shape,
+            backbone,
             hold,
             slowed_by,
             compute,

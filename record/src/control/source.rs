@@ -1,7 +1,8 @@
 //! The live loop as a recording source: every period it steps the [`LiveController`] with the
 //! newest stylus sample and the clutch (fed by taps on the ROS 2 source, [`StylusTap`]), writes
 //! what the bench writes (`/ctr/tip_command`, `/ctr/controller_step`, `/ctr/desired_shape`,
-//! `/ctr/joint_command`) and sends the joint command to the robot through a [`CommandSink`].
+//! `/ctr/backbone`, `/ctr/joint_command`) and sends the joint command to the robot through a
+//! [`CommandSink`].
 //! When the recording stops, the loop stops sending before the file is finished.
 //!
 //! Steps keep to a fixed schedule from the start (period `1 / rate_hz`). A step that starts
@@ -136,6 +137,7 @@ const CONTROLLER_STEP: usize = 1;
 const DESIRED_SHAPE: usize = 2;
 const JOINT_COMMAND: usize = 3;
 const LOOP_STEP: usize = 4;
+const BACKBONE: usize = 5;
 
 impl<S: CommandSink> ControlSource<S> {
     /// The loop of `live` at `rate_hz`, its inputs from `inputs`, its commands to `sink`.
@@ -169,6 +171,7 @@ impl<S: CommandSink> Source for ControlSource<S> {
             ChannelSpec::of::<Path>(topics::DESIRED_SHAPE),
             ChannelSpec::of::<JointState>(topics::JOINT_COMMAND),
             ChannelSpec::of::<LoopStep>(topics::LOOP_STEP),
+            ChannelSpec::of::<Path>(topics::BACKBONE),
         ]
     }
 
@@ -215,6 +218,9 @@ impl<S: CommandSink> Source for ControlSource<S> {
             }
             if let Some(d) = &step.desired_shape {
                 out.publish(DESIRED_SHAPE, now_nanos, d)?;
+            }
+            if let Some(b) = &step.backbone {
+                out.publish(BACKBONE, now_nanos, b)?;
             }
             let mut cdr = Vec::with_capacity(256);
             ctr_formats::encode_into(&step.joint_command, &mut cdr).map_err(|source| {
