@@ -13,6 +13,7 @@
 
 pub mod control_loop;
 pub mod mjpeg;
+pub mod node;
 pub mod python;
 
 use std::path::{Path, PathBuf};

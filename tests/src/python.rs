@@ -226,7 +226,7 @@ fn find_or_make_python() -> Result<PathBuf, String> {
 
 /// The target directory: the test executable is in `<target>/<profile>/deps/` (or
 /// `<target>/<triple>/<profile>/deps/`; then the venv goes in `<target>/<triple>/`).
-fn target_dir() -> Result<PathBuf, String> {
+pub(crate) fn target_dir() -> Result<PathBuf, String> {
     if let Ok(exe) = std::env::current_exe() {
         let mut dir = exe.parent();
         while let Some(d) = dir {
@@ -355,7 +355,7 @@ fn check_imports(python: &Path) -> Result<(), String> {
     )
 }
 
-fn run_checked(cmd: &mut Command, what: &str) -> Result<(), String> {
+pub(crate) fn run_checked(cmd: &mut Command, what: &str) -> Result<(), String> {
     let shown = format!("{cmd:?}");
     let out = cmd
         .output()
@@ -387,12 +387,12 @@ fn tail(bytes: &[u8], lines: usize) -> String {
 
 /// A lock held while the directory exists: `create_dir` is atomic, so one process wins. The
 /// winner's pid is written inside so that a lock left by a dead process can be taken over.
-struct DirLock {
+pub(crate) struct DirLock {
     dir: PathBuf,
 }
 
 impl DirLock {
-    fn acquire(dir: &Path) -> Result<Self, String> {
+    pub(crate) fn acquire(dir: &Path) -> Result<Self, String> {
         let deadline = Instant::now() + LOCK_WAIT;
         let mut told = false;
         loop {

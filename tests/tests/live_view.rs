@@ -8,6 +8,11 @@
 //! the file's log times; a channel published once (camera info) reaches it although it
 //! subscribed later. The stalled viewer is dropped while the session goes on, and the file
 //! still has every camera frame and no drops.
+//!
+//! Where the machine has Node.js, a third viewer is Foxglove's own code
+//! (`tests/js/foxglove_client.cjs`: `@foxglove/ws-protocol`'s client, `@foxglove/rosmsg`'s
+//! schema parser and `@foxglove/rosmsg2-serialization`'s CDR reader, as the app uses them): it
+//! parses every advertised schema and decodes every message to the file's values.
 
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Read};
@@ -79,6 +84,16 @@ fn a_viewer_gets_the_files_bytes_and_a_stalled_one_is_dropped_without_a_loss() {
         .spawn()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_secs(1));
+    // Foxglove's own client, parser and reader, where this machine has Node.js.
+    let packages = ctr_tests::node::foxglove_js().unwrap_or_else(|e| panic!("{e}"));
+    let foxglove = packages.as_ref().map(|p| {
+        ctr_tests::node::script_command(p, "foxglove_client.cjs")
+            .args([ws.as_str(), "4"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    });
     let received = dir.join("viewer.bin");
     let view = run_json_script(
         "foxglove_view.py",
@@ -91,6 +106,11 @@ fn a_viewer_gets_the_files_bytes_and_a_stalled_one_is_dropped_without_a_loss() {
             "/cam_xz/camera_info",
         ],
     );
+    let foxglove: Option<Value> = foxglove.map(|c| {
+        let o = c.wait_with_output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    });
     let stalled = stalled.wait_with_output().unwrap();
     assert!(
         stalled.status.success(),
@@ -162,14 +182,20 @@ fn a_viewer_gets_the_files_bytes_and_a_stalled_one_is_dropped_without_a_loss() {
     assert_eq!(info.len(), 1);
     assert!(info[0].0 < view["subscribed_ns"].as_u64().unwrap());
 
+    match &foxglove {
+        Some(f) => foxglove_decodes_what_the_file_has(f, &reader),
+        None => eprintln!("live_view: no Node.js here, Foxglove's own client was not run"),
+    }
+
     // The file lost nothing: no drops, and every served frame in order.
     let stats = reader.recording_stats().unwrap().unwrap();
     for (topic, c) in &stats.per_topic {
         assert_eq!(c.dropped, 0, "{topic}");
     }
+    let viewers = 2 + u64::from(foxglove.is_some());
     assert_eq!(
         stats.faults.get("live.viewers"),
-        Some(&2),
+        Some(&viewers),
         "{:?}",
         stats.faults
     );
@@ -192,6 +218,69 @@ fn a_viewer_gets_the_files_bytes_and_a_stalled_one_is_dropped_without_a_loss() {
             m.msg.data == frames[(first + k) % frames.len()],
             "frame {k}"
         );
+    }
+}
+
+/// What Foxglove's client made of the session (see `tests/js/foxglove_client.cjs`): every
+/// channel's schema parsed, every message decoded, and the tip commands' and frames' values
+/// those of the file's messages with the same log times.
+fn foxglove_decodes_what_the_file_has(f: &Value, reader: &SessionReader) {
+    use ctr_formats::msgs::PointStamped;
+    assert_eq!(f["server"], "ctr-record", "{f}");
+    assert_eq!(f["errors"], serde_json::json!({}), "{f}");
+    let channels = f["channels"].as_object().unwrap();
+    assert!(channels.len() >= 8, "{channels:?}");
+    for (topic, c) in channels {
+        assert_eq!(c["parsed"], true, "{topic}: {c}");
+    }
+    for topic in [
+        "/ctr/tip_command",
+        "/cam_xz/image/compressed",
+        "/ctr/backbone",
+        "/ctr/loop_step",
+    ] {
+        assert!(
+            f["decoded"][topic].as_u64().unwrap_or(0) > 0,
+            "{topic}: {f}"
+        );
+    }
+    let by_time = |topic: &str| -> BTreeMap<u64, Vec<u8>> {
+        reader
+            .raw_messages(&[topic])
+            .unwrap()
+            .into_iter()
+            .map(|m| (m.log_time_nanos, m.data))
+            .collect()
+    };
+    let tips: BTreeMap<u64, PointStamped> = by_time("/ctr/tip_command")
+        .into_iter()
+        .map(|(t, d)| (t, ctr_formats::decode(&d).unwrap()))
+        .collect();
+    let decoded = f["tip_command"].as_array().unwrap();
+    assert!(decoded.len() > 300, "{}", decoded.len());
+    for row in decoded {
+        let time: u64 = row[0].as_str().unwrap().parse().unwrap();
+        let file = &tips[&time];
+        assert_eq!(
+            row[1].as_str().unwrap(),
+            file.header.stamp.to_nanos().to_string()
+        );
+        let p = [row[2].as_f64(), row[3].as_f64(), row[4].as_f64()];
+        assert_eq!(
+            p,
+            [Some(file.point.x), Some(file.point.y), Some(file.point.z)]
+        );
+    }
+    let frames: BTreeMap<u64, CompressedImage> = by_time("/cam_xz/image/compressed")
+        .into_iter()
+        .map(|(t, d)| (t, ctr_formats::decode(&d).unwrap()))
+        .collect();
+    for row in f["images"]["/cam_xz/image/compressed"].as_array().unwrap() {
+        let time: u64 = row[0].as_str().unwrap().parse().unwrap();
+        let file = &frames[&time];
+        assert_eq!(row[1].as_str(), Some(file.format.as_str()));
+        assert_eq!(row[2].as_u64(), Some(file.data.len() as u64));
+        assert_eq!(row[3], serde_json::json!([0xFF, 0xD8]));
     }
 }
 
