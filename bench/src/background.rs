@@ -3,6 +3,7 @@
 //! vignetting; deterministic per seed), thin dark clutter lines (vessels and marker lines) that
 //! keep clear of the robot's base region, and the opaque insertion guide block at the base.
 
+use crate::obstacle::{Obstacle, draw_obstacles};
 use nalgebra::Vector3;
 
 use crate::camera::CameraGeometry;
@@ -59,7 +60,12 @@ impl ValueNoise {
 }
 
 /// The background image (RGB, row-major) of `camera` with `clutter_count` clutter lines.
-pub(crate) fn render_background(camera: &CameraGeometry, seed: u64, clutter_count: u32) -> Vec<u8> {
+pub(crate) fn render_background(
+    camera: &CameraGeometry,
+    seed: u64,
+    clutter_count: u32,
+    obstacles: &[Obstacle],
+) -> Vec<u8> {
     let (w, h) = (camera.width, camera.height);
     let scale = w as f32 / 1280.0;
     let mut rng = Rng::new(seed, 0x0B6D);
@@ -87,6 +93,7 @@ pub(crate) fn render_background(camera: &CameraGeometry, seed: u64, clutter_coun
     for _ in 0..clutter_count {
         draw_clutter_line(&mut rgb, w, h, scale, exclusion, &mut rng);
     }
+    draw_obstacles(&mut rgb, camera, obstacles);
     draw_guide_block(&mut rgb, camera);
     rgb.iter()
         .map(|v| v.round().clamp(0.0, 255.0) as u8)

@@ -173,7 +173,10 @@ impl Bench {
                 let seed = Rng::new(scenario.seed, 0xCA3E_0000 + i as u64).next_u64();
                 SimCamera::new(
                     crate::camera::CameraGeometry::from_config(config),
-                    RenderSettings::from_config(config, seed),
+                    RenderSettings {
+                        obstacles: scenario.obstacles.clone(),
+                        ..RenderSettings::from_config(config, seed)
+                    },
                 )
             })
             .collect::<Vec<_>>();

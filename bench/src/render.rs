@@ -12,6 +12,7 @@ use nalgebra::Vector3;
 use crate::background::render_background;
 use crate::camera::CameraGeometry;
 use crate::error::{BenchError, Result};
+use crate::obstacle::Obstacle;
 use crate::raster::{Coverage, pieces, rasterize};
 use crate::scenario::CameraConfig;
 use crate::scene::Scene;
@@ -34,6 +35,8 @@ pub struct RenderSettings {
     pub highlight_strength: f64,
     /// Seed of the background texture, clutter and noise.
     pub seed: u64,
+    /// The phantom's obstacles, drawn into the background. Default none.
+    pub obstacles: Vec<Obstacle>,
 }
 
 impl Default for RenderSettings {
@@ -44,6 +47,7 @@ impl Default for RenderSettings {
             clutter_count: 10,
             highlight_strength: 0.6,
             seed: 1,
+            obstacles: Vec::new(),
         }
     }
 }
@@ -57,6 +61,7 @@ impl RenderSettings {
             clutter_count: config.clutter_count,
             highlight_strength: config.highlight_strength,
             seed,
+            obstacles: Vec::new(),
         }
     }
 }
@@ -123,7 +128,13 @@ impl SimCamera {
     /// A camera with `model` and `settings`; precomputes the background (tens of ms at
     /// 1920x1080).
     pub fn new(model: CameraGeometry, settings: RenderSettings) -> Self {
-        let background = render_background(&model, settings.seed, settings.clutter_count).into();
+        let background = render_background(
+            &model,
+            settings.seed,
+            settings.clutter_count,
+            &settings.obstacles,
+        )
+        .into();
         let mut rng = Rng::new(settings.seed, 0x4015E);
         let sigma = settings.noise_sigma_levels;
         let noise = (0..NOISE_TABLE_LEN)

@@ -5,6 +5,7 @@
 
 mod bench_run;
 mod camera;
+mod navigation;
 mod operator;
 mod render;
 mod scenario;

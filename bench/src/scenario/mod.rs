@@ -23,6 +23,7 @@ use serde::{Deserialize, Serialize};
 use toml::de::DeTable;
 
 use crate::error::{BenchError, Result};
+use crate::obstacle::Obstacle;
 pub use camera::{CameraConfig, CameraView};
 use ctr_robot::toml_errors::{locate_error, toml_reason};
 
@@ -70,6 +71,9 @@ pub struct Scenario {
     /// The cameras. Default: `cam_yz` (views the y-z plane, looking along -x) and `cam_xz`
     /// (views the x-z plane, looking along -y), both with [`CameraConfig`]'s defaults.
     pub cameras: Vec<CameraConfig>,
+    /// `[[obstacles]]`: spheres of the phantom the cameras render (`name`, `center_mm`,
+    /// `radius_mm`). Default none.
+    pub obstacles: Vec<Obstacle>,
 }
 
 impl Default for Scenario {
@@ -95,6 +99,7 @@ impl Default for Scenario {
                     ..CameraConfig::default()
                 },
             ],
+            obstacles: Vec::new(),
         }
     }
 }
@@ -184,6 +189,24 @@ pub struct OperatorConfig {
     pub drift_mm: f64,
     /// Period of the slow drift (s). Default 6.
     pub drift_period_s: f64,
+    /// Via-points of the navigation in the robot frame (mm), passed in order between the tip at
+    /// `q_init` and the target: a curved approach, one minimum-jerk segment between each two
+    /// (the hand slows at each point). Default none: one straight minimum-jerk move.
+    pub via_mm: Vec<[f64; 3]>,
+    /// Pause at each via-point (s). Default 0.
+    pub via_pause_s: f64,
+    /// How much the segments' mean speeds differ: each is scaled by a seeded factor in
+    /// `[1 - v, 1 + v]` (the segments' durations share `navigation_s`). Default 0.
+    pub speed_variation: f64,
+    /// Course corrections: the hand first arrives at each via-point off by this much (mm, in a
+    /// seeded direction across the approach), then corrects onto it. Default 0.
+    pub correction_mm: f64,
+    /// How long each correction takes (s). Default 0.3.
+    pub correction_s: f64,
+    /// Normal of the manipulation circle's plane (robot frame): `[0, 0, 1]` draws it in x-y,
+    /// `[0, 1, 0]` in x-z (what `cam_xz` sees face on), `[1, 0, 0]` in y-z. The lead-in goes
+    /// out along x projected into the plane (along y when x is the normal). Default `[0, 0, 1]`.
+    pub circle_normal: [f64; 3],
 }
 
 impl Default for OperatorConfig {
@@ -199,6 +222,12 @@ impl Default for OperatorConfig {
             tremor_frequency_hz: 9.0,
             drift_mm: 0.3,
             drift_period_s: 6.0,
+            via_mm: Vec::new(),
+            via_pause_s: 0.0,
+            speed_variation: 0.0,
+            correction_mm: 0.0,
+            correction_s: 0.3,
+            circle_normal: [0.0, 0.0, 1.0],
         }
     }
 }

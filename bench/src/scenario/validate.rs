@@ -158,6 +158,43 @@ impl Scenario {
         )?;
         c.range(op.drift_mm, 0.0, 100.0, "operator.drift_mm")?;
         c.positive(op.drift_period_s, MAX_DURATION_S, "operator.drift_period_s")?;
+        for (i, p) in op.via_mm.iter().enumerate() {
+            for v in p {
+                c.range(*v, -1000.0, 1000.0, &format!("operator.via_mm[{}]", i + 1))?;
+            }
+        }
+        c.duration(op.via_pause_s, "operator.via_pause_s")?;
+        c.range(op.speed_variation, 0.0, 0.9, "operator.speed_variation")?;
+        c.range(op.correction_mm, 0.0, 50.0, "operator.correction_mm")?;
+        c.positive(op.correction_s, MAX_DURATION_S, "operator.correction_s")?;
+        let fixed_s = op.via_mm.len() as f64
+            * (op.via_pause_s
+                + if op.correction_mm > 0.0 {
+                    op.correction_s
+                } else {
+                    0.0
+                });
+        c.rule(fixed_s < 0.8 * op.navigation_s, "operator.via_pause_s", || {
+            format!(
+                "pauses and corrections take {fixed_s} s of operator.navigation_s = {} s;                  leave at least a fifth of it for moving",
+                op.navigation_s
+            )
+        })?;
+        for v in op.circle_normal {
+            c.finite(v, "operator.circle_normal")?;
+        }
+        let n2: f64 = op.circle_normal.iter().map(|v| v * v).sum();
+        c.rule(n2 > 1e-12, "operator.circle_normal", || {
+            "must not be the zero vector".into()
+        })?;
+
+        for (i, o) in self.obstacles.iter().enumerate() {
+            let field = format!("obstacles[{}]", i + 1);
+            for v in o.center_mm {
+                c.range(v, -1000.0, 1000.0, &format!("{field}.center_mm"))?;
+            }
+            c.positive(o.radius_mm, 100.0, &format!("{field}.radius_mm"))?;
+        }
 
         let em = &self.em;
         c.tick_rate(em.rate_hz, "em.rate_hz")?;

@@ -87,7 +87,10 @@ pub fn build_cameras(session: &Session, warnings: &mut Warnings) -> Result<Vec<S
             let look = scenario.as_ref().and_then(|s| {
                 let cfg = s.cameras.iter().find(|cfg| cfg.name() == c.camera)?;
                 let seed = Rng::new(s.seed, LOOK_STREAM + index as u64).next_u64();
-                Some(RenderSettings::from_config(cfg, seed))
+                Some(RenderSettings {
+                    obstacles: s.obstacles.clone(),
+                    ..RenderSettings::from_config(cfg, seed)
+                })
             });
             Ok(match look {
                 Some(settings) => SimCamera::new(
