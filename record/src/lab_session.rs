@@ -234,6 +234,11 @@ impl LabSession {
         self.live.as_ref().map(LiveBinding::addr)
     }
 
+    /// The live view's count of connected viewers, when it was asked for.
+    pub fn live_viewers(&self) -> Option<std::sync::Arc<std::sync::atomic::AtomicUsize>> {
+        self.live.as_ref().map(LiveBinding::connected)
+    }
+
     /// What each device that negotiates its format set up (`cam_yz` → `/dev/video0 (HD USB
     /// Camera): MJPG 1920x1080 at 30.000 fps`), to show before recording; also in the file's
     /// `devices` metadata record.

@@ -95,6 +95,7 @@ pub fn run(a: SessionCli) -> anyhow::Result<ExitCode> {
         .duration
         .map_or("Ctrl-C to stop".to_owned(), |d| format!("of {d:.1} s"));
     let legend = session.keys_legend();
+    let live = session.live_addr().zip(session.live_viewers());
     let log = session.mark_log();
     let mut shown = 0;
     let report = session
@@ -103,6 +104,11 @@ pub fn run(a: SessionCli) -> anyhow::Result<ExitCode> {
             let mut footer = Vec::new();
             if let Some(l) = &legend {
                 footer.push(format!("marks: {l}"));
+            }
+            if let Some((addr, viewers)) = &live {
+                let n = viewers.load(std::sync::atomic::Ordering::Relaxed);
+                let s = if n == 1 { "" } else { "s" };
+                footer.push(format!("live view: ws://{addr}, {n} viewer{s}"));
             }
             if let Some((kind, how)) = marks.last() {
                 footer.push(format!(

@@ -11,7 +11,7 @@
 use std::collections::{HashMap, VecDeque};
 use std::io::{ErrorKind, Read, Write};
 use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -78,6 +78,7 @@ pub fn parse_addr(text: &str) -> Result<SocketAddr, String> {
 pub struct LiveBinding {
     listener: TcpListener,
     settings: LiveSettings,
+    connected: Arc<AtomicUsize>,
 }
 
 impl LiveBinding {
@@ -95,7 +96,17 @@ impl LiveBinding {
         }
         let listener = TcpListener::bind(settings.addr)?;
         listener.set_nonblocking(true)?;
-        Ok(Self { listener, settings })
+        Ok(Self {
+            listener,
+            settings,
+            connected: Arc::default(),
+        })
+    }
+
+    /// The number of viewers connected, kept up to date while the server runs (for a status
+    /// line).
+    pub fn connected(&self) -> Arc<AtomicUsize> {
+        Arc::clone(&self.connected)
     }
 
     /// The bound address (with the port the system chose, when 0 was asked for).
@@ -133,6 +144,7 @@ impl LiveBinding {
             counts: FaultCounts::default(),
             stop: AtomicBool::new(false),
             settings: self.settings,
+            connected: self.connected,
         });
         let accept_shared = Arc::clone(&shared);
         let listener = self.listener;
@@ -179,6 +191,8 @@ struct Shared {
     counts: FaultCounts,
     stop: AtomicBool,
     settings: LiveSettings,
+    /// Viewers connected now.
+    connected: Arc<AtomicUsize>,
 }
 
 /// A channel's last message: log time (ns) and CDR bytes.
@@ -211,7 +225,7 @@ impl LiveServer {
 
     /// Viewers connected now.
     pub fn viewers(&self) -> usize {
-        lock(&self.shared.clients).len()
+        self.shared.connected.load(Ordering::Relaxed)
     }
 
     /// What happened so far: `viewers` (connections accepted), `viewers_dropped` (stalled or
@@ -411,6 +425,7 @@ fn serve_connection(mut stream: TcpStream, peer: SocketAddr, shared: &Arc<Shared
     }
     shared.counts.add("viewers", 1);
     lock(&shared.clients).push(Arc::clone(&client));
+    shared.connected.fetch_add(1, Ordering::Relaxed);
     let writer_client = Arc::clone(&client);
     let writer_shared = Arc::clone(shared);
     let writer = std::thread::Builder::new()
@@ -425,6 +440,7 @@ fn serve_connection(mut stream: TcpStream, peer: SocketAddr, shared: &Arc<Shared
     }
     client.kill();
     lock(&shared.clients).retain(|c| !Arc::ptr_eq(c, &client));
+    shared.connected.fetch_sub(1, Ordering::Relaxed);
 }
 
 /// Writes the viewer's queue until it is closed and empty; a write error or a write stalled
@@ -444,7 +460,10 @@ fn write_loop(mut stream: TcpStream, client: &Client, shared: &Shared) {
         };
         for f in &frames {
             if stream.write_all(f).is_err() {
-                shared.counts.add("viewers_dropped", 1);
+                // A viewer that went away while being said goodbye to was not dropped.
+                if !closed {
+                    shared.counts.add("viewers_dropped", 1);
+                }
                 client.kill();
                 return;
             }
@@ -624,6 +643,52 @@ mod tests {
             ),
         );
         assert!(ok.starts_with("HTTP/1.1 101"), "{ok}");
+        server.shutdown();
+    }
+
+    /// Polls `f` for up to 5 s.
+    fn eventually(f: impl Fn() -> bool) -> bool {
+        let end = Instant::now() + Duration::from_secs(5);
+        while Instant::now() < end {
+            if f() {
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        false
+    }
+
+    #[test]
+    fn a_viewer_is_greeted_counted_while_connected_and_forgotten_when_gone() {
+        let binding = LiveBinding::bind(LiveSettings::at("127.0.0.1:0".parse().unwrap())).unwrap();
+        let (addr, connected) = (binding.addr(), binding.connected());
+        let server = binding.start(Vec::new()).unwrap();
+        let mut s = TcpStream::connect(addr).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+        let request = format!(
+            "GET / HTTP/1.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
+             Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\
+             Sec-WebSocket-Protocol: {}\r\n\r\n",
+            handshake::SUBPROTOCOL
+        );
+        s.write_all(request.as_bytes()).unwrap();
+        // The 101, then serverInfo and advertise as unmasked text frames.
+        let mut got = Vec::new();
+        let mut buf = [0u8; 4096];
+        while !String::from_utf8_lossy(&got).contains("\"advertise\"") {
+            let n = s.read(&mut buf).unwrap();
+            assert!(n > 0, "closed early: {}", String::from_utf8_lossy(&got));
+            got.extend_from_slice(&buf[..n]);
+        }
+        let text = String::from_utf8_lossy(&got);
+        let info = text.find("\"serverInfo\"").unwrap();
+        assert!(info < text.find("\"advertise\"").unwrap());
+        assert!(eventually(|| connected.load(Ordering::Relaxed) == 1));
+        assert_eq!(server.viewers(), 1);
+        assert_eq!(server.counts().get("viewers"), 1);
+        drop(s);
+        assert!(eventually(|| server.viewers() == 0));
+        assert_eq!(server.counts().get("viewers_dropped"), 0);
         server.shutdown();
     }
 }
