@@ -209,16 +209,7 @@ fn a_viewer_gets_the_files_bytes_and_a_stalled_one_is_dropped_without_a_loss() {
         .decoded::<CompressedImage>("/cam_xz/image/compressed")
         .unwrap();
     assert!(images.len() > 200, "{}", images.len());
-    let first = frames
-        .iter()
-        .position(|f| *f == images[0].msg.data)
-        .unwrap();
-    for (k, m) in images.iter().enumerate() {
-        assert!(
-            m.msg.data == frames[(first + k) % frames.len()],
-            "frame {k}"
-        );
-    }
+    crate::record_camera::assert_served_in_order(&images, &frames);
 }
 
 /// What Foxglove's client made of the session (see `tests/js/foxglove_client.cjs`): every

@@ -23,6 +23,24 @@ pub fn sample_frames(camera: &str, n: usize) -> Vec<Vec<u8>> {
         .collect()
 }
 
+/// Every recorded frame is the next of the looped `frames`, byte for byte: none lost, none
+/// reordered.
+pub fn assert_served_in_order(
+    images: &[ctr_formats::Stamped<CompressedImage>],
+    frames: &[Vec<u8>],
+) {
+    let first = frames
+        .iter()
+        .position(|f| *f == images[0].msg.data)
+        .expect("the first recorded frame is one of the served ones");
+    for (k, m) in images.iter().enumerate() {
+        assert!(
+            m.msg.data == frames[(first + k) % frames.len()],
+            "frame {k}"
+        );
+    }
+}
+
 #[test]
 fn a_session_records_an_mjpeg_camera_and_probe_sees_it() {
     let _cpu = ctr_tests::shared_cpu();
@@ -87,16 +105,7 @@ fn a_session_records_an_mjpeg_camera_and_probe_sees_it() {
         .unwrap();
     // About 2 s at 30 fps, each one of the served frames byte for byte, in the served order.
     assert!(images.len() >= 40, "{}", images.len());
-    let first = frames
-        .iter()
-        .position(|f| *f == images[0].msg.data)
-        .unwrap();
-    for (k, m) in images.iter().enumerate() {
-        assert!(
-            m.msg.data == frames[(first + k) % frames.len()],
-            "frame {k}"
-        );
-    }
+    assert_served_in_order(&images, &frames);
 }
 
 #[test]
