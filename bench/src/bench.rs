@@ -87,6 +87,10 @@ struct Schedule {
     desired_period_ms: u64,
     /// The EM tracker's period (ms).
     em_period_ms: u64,
+    /// The stylus's period (ms).
+    stylus_period_ms: u64,
+    /// The recorded joint commands' period (ms).
+    command_period_ms: u64,
     /// Per camera, the index of its next frame.
     next_frame: Vec<u64>,
     events: Vec<ScheduledEvent>,
@@ -210,6 +214,8 @@ impl Bench {
                 period_ms,
                 desired_period_ms: ms(1.0 / scenario.controller.desired_rate_hz).max(1),
                 em_period_ms,
+                stylus_period_ms: ms(1.0 / scenario.operator.stylus_rate_hz).max(1),
+                command_period_ms: ms(1.0 / scenario.controller.command_rate_hz).max(1),
                 next_frame: vec![0; cameras.len()],
                 events,
             },
@@ -315,7 +321,9 @@ impl Bench {
                 detail: event.detail.clone(),
             }));
         }
-        outputs.push(Output::Stylus(self.operator.omni_state(t_ms, stamp)));
+        if t_ms % self.schedule.stylus_period_ms == 0 {
+            outputs.push(Output::Stylus(self.operator.omni_state(t_ms, stamp)));
+        }
         let grey = self.operator.grey_button(t_ms);
         if self.button != Some(grey) {
             self.button = Some(grey);
@@ -349,7 +357,7 @@ impl Bench {
             }
         }
 
-        if tl.inserted(t_ms) {
+        if tl.inserted(t_ms) && t_ms % self.schedule.command_period_ms == 0 {
             outputs.push(Output::JointCommand(self.joint_command(t_ms, stamp)));
         }
         let em_due = tl.inserted(t_ms) && t_ms % self.schedule.em_period_ms == 0;
@@ -470,7 +478,14 @@ impl Bench {
 
     fn joint_command(&mut self, t_ms: u64, stamp: u64) -> JointState {
         let q = self.robot.motion.at(t_ms);
-        let message = joint_state(&q, self.robot.last_command.as_deref(), stamp);
+        let mut message = joint_state(&q, self.robot.last_command.as_deref(), stamp);
+        // `joint_state` takes the previous command as 1 ms old.
+        let period = self.schedule.command_period_ms;
+        if period > 1 {
+            for v in &mut message.velocity {
+                *v /= period as f64;
+            }
+        }
         self.robot.last_command = Some(q);
         message
     }

@@ -325,3 +325,46 @@ fn calibration_points_are_spread_out_and_not_coplanar() {
         assert_eq!(points, b.operator().calibration_points_mm());
     }
 }
+
+#[test]
+fn lower_stylus_and_command_rates_record_every_nth_sample_with_its_velocity() {
+    let mut s = scenario("target1");
+    s.operator.stylus_rate_hz = 250.0;
+    s.controller.command_rate_hz = 200.0;
+    s.validate("rates").unwrap();
+    let mut b = bench(&s, ControllerKind::QpShape);
+    let mut stylus_ms = Vec::new();
+    let mut commands: Vec<(u64, Vec<f64>, Vec<f64>)> = Vec::new();
+    for _ in 0..=3000u64 {
+        let tick = b.tick().unwrap().unwrap();
+        let t_ms = tick.time_nanos / 1_000_000;
+        for o in &tick.outputs {
+            match o {
+                Output::Stylus(_) => stylus_ms.push(t_ms),
+                Output::JointCommand(j) => {
+                    commands.push((t_ms, j.position.clone(), j.velocity.clone()));
+                }
+                _ => {}
+            }
+        }
+    }
+    assert_eq!(stylus_ms, (0..=3000).step_by(4).collect::<Vec<u64>>());
+    let insertion = b.timeline().insertion_ms;
+    let want: Vec<u64> = (insertion..=3000).filter(|t| t % 5 == 0).collect();
+    assert_eq!(commands.iter().map(|c| c.0).collect::<Vec<_>>(), want);
+    // Velocity over the 5 ms since the previous recorded command.
+    for w in commands.windows(2) {
+        for k in 0..6 {
+            let v = (w[1].1[k] - w[0].1[k]) / 0.005;
+            assert!(
+                (w[1].2[k] - v).abs() < 1e-9 * v.abs().max(1.0),
+                "{k}: {} vs {v}",
+                w[1].2[k]
+            );
+        }
+    }
+    let mut bad = scenario("target1");
+    bad.operator.stylus_rate_hz = 300.0;
+    let err = bad.validate("bad").unwrap_err().to_string();
+    assert!(err.contains("operator.stylus_rate_hz"), "{err}");
+}

@@ -119,6 +119,10 @@ pub struct ControllerConfig {
     /// operator's tremor out of the desired shape (the paper smooths the user input with a
     /// kernel estimator). Default 0.1.
     pub desired_smoothing_s: f64,
+    /// Rate the joint commands are recorded at (Hz): the commanded joint trajectory runs at
+    /// the 1 kHz tick, and a lower rate records every n-th of it (a smaller file);
+    /// `1000 / rate` must be a whole number of ms. Default 1000.
+    pub command_rate_hz: f64,
 }
 
 impl Default for ControllerConfig {
@@ -127,6 +131,7 @@ impl Default for ControllerConfig {
             rate_hz: DEFAULT_CONTROLLER_RATE_HZ,
             desired_rate_hz: DEFAULT_DESIRED_RATE_HZ,
             desired_smoothing_s: 0.1,
+            command_rate_hz: 1000.0,
         }
     }
 }
@@ -189,6 +194,9 @@ pub struct OperatorConfig {
     pub drift_mm: f64,
     /// Period of the slow drift (s). Default 6.
     pub drift_period_s: f64,
+    /// Rate the stylus is published at (Hz; the Touch driver's is 1000); `1000 / rate` must be
+    /// a whole number of ms. A lower rate makes a smaller file. Default 1000.
+    pub stylus_rate_hz: f64,
     /// Via-points of the navigation in the robot frame (mm), passed in order between the tip at
     /// `q_init` and the target: a curved approach, one minimum-jerk segment between each two
     /// (the hand slows at each point). Default none: one straight minimum-jerk move.
@@ -222,6 +230,7 @@ impl Default for OperatorConfig {
             tremor_frequency_hz: 9.0,
             drift_mm: 0.3,
             drift_period_s: 6.0,
+            stylus_rate_hz: 1000.0,
             via_mm: Vec::new(),
             via_pause_s: 0.0,
             speed_variation: 0.0,

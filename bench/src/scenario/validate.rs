@@ -97,6 +97,8 @@ impl Scenario {
 
         let ctl = &self.controller;
         c.tick_rate(ctl.rate_hz, "controller.rate_hz")?;
+        c.tick_rate(ctl.command_rate_hz, "controller.command_rate_hz")?;
+        c.tick_rate(self.operator.stylus_rate_hz, "operator.stylus_rate_hz")?;
         c.positive(ctl.desired_rate_hz, TICK_HZ, "controller.desired_rate_hz")?;
         c.range(
             ctl.desired_smoothing_s,
