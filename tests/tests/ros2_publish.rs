@@ -1,8 +1,9 @@
 //! Publishing over DDS (`ctr_record::ros2::DdsPublisher`, what the live loop sends a motor
 //! node) against an independent subscriber: Cyclone DDS (PyPI `cyclonedds`,
-//! `tests/py/ros2_sub.py`) on loopback with no multicast. Once both sides have matched, every
-//! `JointState` sent arrives, in order, equal to what was encoded, with the message's stamp as
-//! the DDS source timestamp.
+//! `tests/py/ros2_sub.py`) on loopback with no multicast. Once both sides have matched, the
+//! `JointState`s sent arrive in order, each equal to what was encoded, with the message's stamp
+//! as the DDS source timestamp; the newest always, the oldest lost only by a reader more than
+//! the writer's history (10) behind.
 
 use std::io::{BufRead, BufReader, Read};
 use std::process::Stdio;
@@ -15,7 +16,7 @@ use ctr_tests::python::script_command;
 use serde_json::Value;
 
 #[test]
-fn a_cyclone_dds_subscriber_gets_every_joint_command_as_sent() {
+fn a_cyclone_dds_subscriber_gets_the_joint_commands_as_sent_in_order() {
     let _cpu = ctr_tests::shared_cpu();
     let domain = 100 + (std::process::id() + 11) % 120;
     let mut sub = script_command("ros2_sub.py")
@@ -78,8 +79,31 @@ fn a_cyclone_dds_subscriber_gets_every_joint_command_as_sent() {
     assert!(status.success(), "{rest}{err}");
     let got: Value = serde_json::from_str(rest.trim()).unwrap_or_else(|e| panic!("{e}: {rest}"));
     let got = got["messages"].as_array().unwrap();
-    assert_eq!(got.len(), sent.len());
-    for (g, s) in got.iter().zip(&sent) {
+    // The writer keeps the last 10 samples (ROS 2's default for commands): a reader more than
+    // 10 behind loses the oldest rather than getting stale commands late. This reader keeps up
+    // unless the machine is loaded (CI lost 1 of 200 once). What arrives is in order, each
+    // message once, and the newest always.
+    assert!(
+        got.len() >= sent.len() * 95 / 100,
+        "{} of {}",
+        got.len(),
+        sent.len()
+    );
+    let mut next = 0;
+    let matched: Vec<&JointState> = got
+        .iter()
+        .map(|g| {
+            let stamp = g["stamp"].as_u64().unwrap();
+            let k = sent[next..]
+                .iter()
+                .position(|s| s.header.stamp.to_nanos() == stamp)
+                .unwrap_or_else(|| panic!("{stamp}: not sent, or out of order"));
+            next += k + 1;
+            &sent[next - 1]
+        })
+        .collect();
+    assert_eq!(next, sent.len(), "the last command sent arrived");
+    for (g, s) in got.iter().zip(matched) {
         let stamp = s.header.stamp.to_nanos();
         assert_eq!(g["stamp"].as_u64(), Some(stamp));
         // RTPS time has 2^-32 s steps: within a nanosecond.
