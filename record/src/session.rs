@@ -36,6 +36,11 @@ pub struct SimRequest {
     pub duration_s: Option<f64>,
     /// Pace the bench to the wall clock.
     pub realtime: bool,
+    /// The session's start (ns since the Unix epoch), which every stamp and log time counts
+    /// from, so a scenario re-recorded with its file's start reproduces its messages (as
+    /// `sample_logs/regenerate.sh` does). Default: now. Not with `realtime` (its log times are
+    /// the wall clock's).
+    pub start_nanos: Option<u64>,
     /// MCAP writing.
     pub write: WriteSettings,
     /// Replace an existing output file.
@@ -52,6 +57,7 @@ impl Default for SimRequest {
             tube_set: None,
             duration_s: None,
             realtime: false,
+            start_nanos: None,
             write: WriteSettings::default(),
             force: false,
         }
@@ -138,6 +144,13 @@ impl SimSession {
         };
         settings.validate(tube_set.len())?;
         let duration_nanos = duration_nanos(request.duration_s)?;
+        if request.realtime && request.start_nanos.is_some() {
+            return Err(RecordError::BadSetting {
+                setting: "start_nanos".into(),
+                reason: "a real-time session starts now (its log times are the wall clock's)"
+                    .into(),
+            });
+        }
         check_output(&request.out, request.force)?;
         request.write.validate()?;
         // The bench is simulated hardware: building it checks the scenario against the robot
@@ -203,7 +216,7 @@ impl SimSession {
         };
         // The file first: an unwritable path fails before the bench starts.
         let mut recorder = Recorder::create(&self.request.out, settings, clock.clone())?;
-        let start_nanos = system_now_nanos();
+        let start_nanos = self.request.start_nanos.unwrap_or_else(system_now_nanos);
         let metadata = self.metadata(start_nanos, &clock)?;
         recorder.write_metadata(ctr_formats::SESSION_METADATA, &metadata.to_entries())?;
         let mut calibration = BTreeMap::new();

@@ -35,6 +35,11 @@ pub struct SimCli {
     /// Pace the bench to the wall clock, as hardware would run (default: as fast as possible).
     #[arg(long)]
     realtime: bool,
+    /// Start the session at this time (ns since the Unix epoch; a file's is its metadata's
+    /// `start_time_nanos`, see `ctr-record info`) instead of now: the bench is deterministic, so
+    /// a scenario re-recorded with its file's start reproduces the file's messages.
+    #[arg(long, value_name = "NS", conflicts_with = "realtime")]
+    start_nanos: Option<u64>,
     /// Chunk compression.
     #[arg(long, default_value = "zstd", value_parser = ["zstd", "lz4", "none"])]
     compression: String,
@@ -71,6 +76,7 @@ fn flag_of(setting: &str) -> Option<&'static str> {
         "settings" => "--settings",
         "tube_set" => "--tube-set",
         "duration_s" => "--duration",
+        "start_nanos" => "--start-nanos",
         _ => return None,
     })
 }
@@ -99,6 +105,7 @@ pub fn run(a: SimCli) -> anyhow::Result<ExitCode> {
         tube_set: a.tube_set,
         duration_s: a.duration,
         realtime: a.realtime,
+        start_nanos: a.start_nanos,
         write: WriteSettings {
             compression,
             ..WriteSettings::default()
@@ -203,6 +210,42 @@ mod tests {
             ErrorKind::ArgumentConflict
         );
         assert_eq!(kind(&with(&["--json"])), ErrorKind::UnknownArgument);
+        assert_eq!(
+            kind(&with(&["--start-nanos", "-5"])),
+            ErrorKind::UnknownArgument
+        );
+        assert_eq!(
+            kind(&with(&["--start-nanos", "1.5e18"])),
+            ErrorKind::ValueValidation
+        );
+        assert_eq!(
+            kind(&with(&[
+                "--start-nanos",
+                "1797289073873889272",
+                "--realtime"
+            ])),
+            ErrorKind::ArgumentConflict
+        );
+    }
+
+    #[test]
+    fn a_start_time_is_taken_in_nanoseconds() {
+        let a = parse(&[
+            "--scenario",
+            "s.toml",
+            "--out",
+            "o.mcap",
+            "--start-nanos",
+            "1797289073873889272",
+        ])
+        .unwrap();
+        assert_eq!(a.start_nanos, Some(1_797_289_073_873_889_272));
+        assert_eq!(
+            parse(&["--scenario", "s.toml", "--out", "o.mcap"])
+                .unwrap()
+                .start_nanos,
+            None
+        );
     }
 
     #[test]
