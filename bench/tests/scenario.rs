@@ -54,14 +54,24 @@ fn a_partial_table_keeps_the_other_defaults() {
 
 #[test]
 fn the_bundled_scenarios_parse() {
-    for name in ["target1", "target2"] {
+    // Targets 1 and 2 straight in at 640x360 and 10 fps; 3 and 4 on a curved approach around
+    // an obstacle, with smaller and fewer frames (sample_logs/ stays under 30 MB).
+    for (name, tube_set, size, curved) in [
+        ("target1", "1", (640, 360, 10.0), false),
+        ("target2", "1", (640, 360, 10.0), false),
+        ("target3", "1", (320, 180, 5.0), true),
+        ("target4", "2", (320, 180, 5.0), true),
+    ] {
         let path = scenarios_dir().join(format!("{name}.toml"));
         let s = Scenario::load(&path).unwrap();
         assert_eq!(s.name, name);
+        assert_eq!(s.tube_set, tube_set);
         assert_eq!(s.cameras.len(), 2);
         for c in &s.cameras {
-            assert_eq!((c.width, c.height, c.fps), (640, 360, 10.0));
+            assert_eq!((c.width, c.height, c.fps), size);
         }
+        assert_eq!(!s.operator.via_mm.is_empty(), curved, "{name}");
+        assert_eq!(!s.obstacles.is_empty(), curved, "{name}");
         s.load_tube_set(name).unwrap();
     }
     let t1 = Scenario::load(scenarios_dir().join("target1.toml")).unwrap();

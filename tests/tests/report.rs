@@ -1,5 +1,5 @@
 //! End-to-end tests of `ctr-analyze report`: the README's main job on the bundled runs
-//! (`sample_logs`: two recorded QP shape sessions and their DLS replays) writes every table,
+//! (`sample_logs`: four recorded QP shape sessions and their DLS replays) writes every table,
 //! plot and page with one reduction row per target, phase and camera; estimated calibrations
 //! work from the sessions' calibration phases; a recorded session alone is reported with a
 //! note that the DLS run is missing; an input that is not a run is named with exit status 2;
@@ -58,12 +58,23 @@ fn the_main_job_reports_the_bundled_runs() {
     ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let stdout = text(&o.stdout);
-    assert!(stdout.contains("4 runs, 2 targets"), "{stdout}");
-    assert!(stdout.contains("target target1: camera cam_yz"), "{stdout}");
-    assert!(stdout.contains("target target2: camera cam_xz"), "{stdout}");
+    assert!(stdout.contains("8 runs, 4 targets"), "{stdout}");
+    // The camera each target is measured in: the one its tip moves farthest from the
+    // insertion axis in, which the scenarios draw their manipulation circles face on to.
+    for (target, camera) in [
+        ("target1", "cam_yz"),
+        ("target2", "cam_xz"),
+        ("target3", "cam_yz"),
+        ("target4", "cam_xz"),
+    ] {
+        assert!(
+            stdout.contains(&format!("target {target}: camera {camera}")),
+            "{stdout}"
+        );
+    }
 
     let rows = csv_rows(&out.join("reduction.csv"));
-    assert_eq!(rows.len(), 8, "2 targets x 2 phases x 2 cameras");
+    assert_eq!(rows.len(), 16, "4 targets x 2 phases x 2 cameras");
     for r in &rows {
         let q: f64 = r["e_qp_px"].parse().unwrap();
         let d: f64 = r["e_dls_px"].parse().unwrap();
@@ -81,9 +92,13 @@ fn the_main_job_reports_the_bundled_runs() {
         assert!(r["reduction_pct"].parse::<f64>().unwrap() > 10.0, "{r:?}");
     }
     let timing = csv_rows(&out.join("timing.csv"));
-    assert_eq!(timing.len(), 4);
+    assert_eq!(timing.len(), 8);
     let frames = csv_rows(&out.join("frames.csv"));
-    assert!(frames.len() >= 4 * 2 * 90, "{} frames", frames.len());
+    assert!(
+        frames.len() >= 4 * 2 * 90 + 4 * 2 * 60,
+        "{} frames",
+        frames.len()
+    );
     assert!(frames.iter().all(|f| f["status"] == "ok"));
 
     for f in [
@@ -104,8 +119,12 @@ fn the_main_job_reports_the_bundled_runs() {
         "fig8_commands_3d",
         "fig9_shapes_target1",
         "fig9_shapes_target2",
+        "fig9_shapes_target3",
+        "fig9_shapes_target4",
         "pixel_error_target1",
         "pixel_error_target2",
+        "pixel_error_target3",
+        "pixel_error_target4",
     ] {
         for ext in ["png", "svg"] {
             let f = out.join(format!("{stem}.{ext}"));
@@ -119,7 +138,7 @@ fn the_main_job_reports_the_bundled_runs() {
     }
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["reduction"].as_array().unwrap().len(), 8);
+    assert_eq!(summary["reduction"].as_array().unwrap().len(), 16);
     assert_eq!(summary["calibration_mode"], "auto");
 }
 
@@ -206,7 +225,12 @@ fn an_input_that_is_not_a_run_is_named() {
 #[test]
 fn the_bundled_replays_open_in_the_reference_readers() {
     let _cpu = ctr_tests::shared_cpu();
-    for f in ["target1.dls.mcap", "target2.dls.mcap"] {
+    for f in [
+        "target1.dls.mcap",
+        "target2.dls.mcap",
+        "target3.dls.mcap",
+        "target4.dls.mcap",
+    ] {
         python::assert_readers_decode_all(&sample_logs().join(f));
     }
 }
