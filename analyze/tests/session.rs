@@ -1,4 +1,5 @@
-//! A recorded session (`sample_logs/target1.mcap`, 640x360 JPEG at quality 60): every frame
+//! Recorded sessions (`sample_logs/target1.mcap`, 640x360 JPEG at quality 60, and
+//! `target3.mcap`, 320x180 with a nodule in the phantom): every frame
 //! of both cameras segmented against the pre-insertion background and compared with the
 //! modelled backbone (`/ctr/backbone`) projected through the recorded true calibration; the
 //! cameras calibrated from the calibration phase and compared with the true calibration.
@@ -19,7 +20,30 @@ fn sample(name: &str) -> PathBuf {
 
 #[test]
 fn every_session_frame_is_segmented_on_the_modelled_backbone() {
-    let session = Session::open(&sample("target1.mcap")).unwrap();
+    // 1 s of background at 10 fps; at most 1 frame in 20 over 1.5 px, none over 3 px.
+    segmented_on_the_modelled_backbone("target1.mcap", 10, 20, 3.0);
+}
+
+#[test]
+fn smaller_frames_past_a_nodule_are_segmented_on_the_modelled_backbone_too() {
+    // Target 3: 320x180 at 5 fps, a nodule drawn in the background. The body holds as at
+    // 640x360, but the thin tube's last few pixels are lost more often: where its end crosses
+    // the nodule's edge (cam_xz frame 28, in calibration) the tip is found 3.7 px short, and
+    // where it crosses two dark clutter lines (cam_yz frame 96, in the circle) 9.2 px short,
+    // the end beyond the lines cut off. At most 1 frame in 10 over 1.5 px, none over 10 px.
+    segmented_on_the_modelled_backbone("target3.mcap", 5, 10, 10.0);
+}
+
+/// Every frame of `name` segmented within 1.5 px of the modelled backbone without the last
+/// 16 px; with them, at most 1 frame in `one_in` over 1.5 px, and the whole centerline and
+/// the tip within `worst_px`.
+fn segmented_on_the_modelled_backbone(
+    name: &str,
+    background_frames: usize,
+    one_in: usize,
+    worst_px: f64,
+) {
+    let session = Session::open(&sample(name)).unwrap();
     assert_eq!(session.cameras(), ["cam_xz", "cam_yz"]);
     let insertion = session.event_time(EventKind::Insertion).unwrap();
     let backbones = session
@@ -32,8 +56,9 @@ fn every_session_frame_is_segmented_on_the_modelled_backbone() {
         let seg = session
             .segment_camera(&camera, &SegmentSettings::default(), &BaseSource::Recorded)
             .unwrap();
-        assert_eq!(seg.background_frames, 10);
+        assert_eq!(seg.background_frames, background_frames);
         let (mut worst, mut worst_body, mut worst_tip, mut over) = (0.0f64, 0.0f64, 0.0f64, 0);
+        let mut worst_tip_frame = (0, [0.0; 2], [0.0; 2]);
         for f in &seg.frames {
             let s = &f.segmentation;
             if f.log_time_nanos < insertion {
@@ -71,20 +96,29 @@ fn every_session_frame_is_segmented_on_the_modelled_backbone() {
             let tip = s.tip.unwrap();
             worst = worst.max(max);
             worst_body = worst_body.max(body);
-            worst_tip = worst_tip.max((tip[0] - t[0]).hypot(tip[1] - t[1]));
+            let tip_px = (tip[0] - t[0]).hypot(tip[1] - t[1]);
+            if tip_px > worst_tip {
+                worst_tip_frame = (f.index, tip, *t);
+            }
+            worst_tip = worst_tip.max(tip_px);
             over += usize::from(max > 1.5);
         }
         let n = seg.frames.len();
         println!(
             "{camera}: {n} frames, worst {worst:.2} px ({over} frames over 1.5 px), without the \
-             last 16 px {worst_body:.2} px, tip {worst_tip:.2} px"
+             last 16 px {worst_body:.2} px, tip {worst_tip:.2} px (frame {}: {:.1?} against \
+             {:.1?})",
+            worst_tip_frame.0, worst_tip_frame.1, worst_tip_frame.2
         );
         assert!(worst_body <= 1.5, "{camera}: {worst_body:.2} px");
         assert!(
-            worst <= 3.0 && worst_tip <= 3.0,
+            worst <= worst_px && worst_tip <= worst_px,
             "{camera}: {worst:.2} {worst_tip:.2}"
         );
-        assert!(over * 20 <= n, "{camera}: {over} of {n} frames over 1.5 px");
+        assert!(
+            over * one_in <= n,
+            "{camera}: {over} of {n} frames over 1.5 px"
+        );
     }
 }
 
