@@ -68,8 +68,8 @@ pub use metadata::{
 };
 pub use msgs::RosMessage;
 pub use read::{
-    AttachmentInfo, ChannelInfo, RawMessage, ReadOptions, SessionInfo, SessionReader, Stamped,
-    Truncation,
+    AttachmentInfo, ChannelInfo, DamagedChunk, RawMessage, ReadOptions, SessionInfo, SessionReader,
+    Stamped, Truncation,
 };
 pub use recover::{RecoverReport, recover};
 pub use scenario::{RecordedScenario, StylusMapping};

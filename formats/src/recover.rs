@@ -143,7 +143,13 @@ pub fn recover(input: &Path, output: &Path, settings: &WriteSettings) -> Result<
             path: input.to_owned(),
         });
     }
-    let reader = SessionReader::open_with(input, ReadOptions { force_scan: true })?;
+    let reader = SessionReader::open_with(
+        input,
+        ReadOptions {
+            force_scan: true,
+            ..ReadOptions::default()
+        },
+    )?;
     let layout = reader.layout();
     let context = output.display().to_string();
     let mcap_err = |what: &str| {

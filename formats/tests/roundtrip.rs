@@ -97,7 +97,10 @@ fn every_type_round_trips_through_a_file_in_memory() {
             let r = SessionReader::from_bytes_with(
                 "mem",
                 cursor.get_ref().clone(),
-                ReadOptions { force_scan },
+                ReadOptions {
+                    force_scan,
+                    ..ReadOptions::default()
+                },
             )
             .unwrap();
             let info = r.info();
@@ -209,8 +212,15 @@ fn metadata_and_attachments_round_trip() {
         .unwrap();
     let bytes = finish(w);
     for force_scan in [false, true] {
-        let r = SessionReader::from_bytes_with("mem", bytes.clone(), ReadOptions { force_scan })
-            .unwrap();
+        let r = SessionReader::from_bytes_with(
+            "mem",
+            bytes.clone(),
+            ReadOptions {
+                force_scan,
+                ..ReadOptions::default()
+            },
+        )
+        .unwrap();
         assert_eq!(r.session_metadata().unwrap().unwrap(), session);
         assert_eq!(r.recording_stats().unwrap().unwrap(), stats);
         assert_eq!(

@@ -82,6 +82,71 @@ impl fmt::Display for Damage {
     }
 }
 
+/// A chunk whose messages cannot be read (its CRC fails, its data does not decompress or
+/// parse), and what it held as far as the file still says: its time range from its own header
+/// (or its chunk index), its messages per topic from its message indexes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DamagedChunk {
+    /// Its offset in the file.
+    pub offset: u64,
+    /// Why it cannot be read.
+    pub reason: String,
+    /// Log time of its first message (ns), if its header or index still says.
+    pub start_time_nanos: Option<u64>,
+    /// Log time of its last message (ns), if its header or index still says.
+    pub end_time_nanos: Option<u64>,
+    /// Its messages per topic, from its message indexes (empty if those are lost too).
+    pub messages: BTreeMap<String, u64>,
+}
+
+impl DamagedChunk {
+    /// Messages it held, as far as its message indexes say.
+    pub fn message_count(&self) -> u64 {
+        self.messages.values().sum()
+    }
+
+    /// The chunk, why it is damaged, the messages per topic it held and its time range
+    /// relative to `start_nanos` (the session's start, if known): "damaged chunk at offset
+    /// 4134357 (Chunk CRC failed ...): 2112 messages (/phantom/state 1000, ...), 9.600-10.999 s
+    /// into the session".
+    pub fn describe(&self, start_nanos: Option<u64>) -> String {
+        let when = match (self.start_time_nanos, self.end_time_nanos) {
+            (Some(a), Some(b)) => match start_nanos {
+                Some(s) => format!(
+                    "{:.3}-{:.3} s into the session",
+                    a.saturating_sub(s) as f64 * 1e-9,
+                    b.saturating_sub(s) as f64 * 1e-9
+                ),
+                None => format!("log times {a}-{b} ns"),
+            },
+            _ => "an unknown time range".to_owned(),
+        };
+        let what = if self.messages.is_empty() {
+            "messages its index no longer lists".to_owned()
+        } else {
+            let topics: Vec<String> = self
+                .messages
+                .iter()
+                .map(|(t, n)| format!("{t} {n}"))
+                .collect();
+            format!("{} messages ({})", self.message_count(), topics.join(", "))
+        };
+        format!(
+            "damaged chunk at offset {} ({}): {what}, {when}",
+            self.offset, self.reason
+        )
+    }
+
+    /// The warning of a reader that went round it: "skipped the damaged chunk at offset ...;
+    /// those messages are lost".
+    pub fn skipped_warning(&self, start_nanos: Option<u64>) -> String {
+        format!(
+            "skipped the {}; those messages are lost",
+            self.describe(start_nanos)
+        )
+    }
+}
+
 /// A channel whose messages cannot be decoded from its schema.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct UnknownSchema {

@@ -1,7 +1,10 @@
 //! `SessionReader`: opens a session file (held in memory), describes it ([`SessionInfo`]) and
 //! hands out its messages raw, decoded into the message structs, or decoded dynamically from
 //! the file's own schemas. A closed file is described from its summary; a file without one
-//! (a crash, a cut copy) is scanned, and what is missing is reported, not an error.
+//! (a crash, a cut copy) is scanned, and what is missing is reported, not an error. A chunk
+//! that cannot be read (a bad CRC) is found by [`SessionReader::damaged_chunks`] before the
+//! first message is handed out and skipped, with what it held; [`ReadOptions::strict`]
+//! refuses such a file instead.
 
 mod info;
 mod records;
@@ -10,10 +13,11 @@ mod summary;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
+use std::sync::OnceLock;
 
 pub use info::{
-    AttachmentInfo, ChannelInfo, Damage, RawMessage, SessionInfo, Stamped, Truncation,
-    UnknownSchema,
+    AttachmentInfo, ChannelInfo, Damage, DamagedChunk, RawMessage, SessionInfo, Stamped,
+    Truncation, UnknownSchema,
 };
 pub(crate) use records::{ChannelRec, MsgRec};
 pub(crate) use scan::Layout;
@@ -32,6 +36,9 @@ use scan::Block;
 pub struct ReadOptions {
     /// Scan every record (checking every chunk's CRC) even when the file has a summary.
     pub force_scan: bool,
+    /// Refuse to hand out messages from a file with a damaged chunk (instead of skipping the
+    /// chunk): [`FormatsError::BadInput`] naming the chunks.
+    pub strict: bool,
 }
 
 /// A session file opened for reading.
@@ -40,6 +47,9 @@ pub struct SessionReader {
     data: Vec<u8>,
     layout: Layout,
     info: SessionInfo,
+    options: ReadOptions,
+    /// Every damaged chunk, found on first use (each chunk decoded once, its CRC checked).
+    damaged_chunks: OnceLock<Vec<DamagedChunk>>,
 }
 
 impl std::fmt::Debug for SessionReader {
@@ -108,7 +118,63 @@ impl SessionReader {
             data,
             layout,
             info,
+            options,
+            damaged_chunks: OnceLock::new(),
         })
+    }
+
+    /// The chunks whose messages cannot be read, with what they held, in file order. The
+    /// first call checks every chunk a summary pointed to (decompressing it and checking its
+    /// CRC, at a few hundred MB/s); a scanned file's were checked as it was scanned.
+    pub fn damaged_chunks(&self) -> &[DamagedChunk] {
+        self.damaged_chunks
+            .get_or_init(|| self.find_damaged_chunks())
+    }
+
+    fn find_damaged_chunks(&self) -> Vec<DamagedChunk> {
+        let topic = |id: u16| {
+            self.layout
+                .channels
+                .iter()
+                .find(|c| c.id == id)
+                .map_or_else(|| format!("channel {id}"), |c| c.topic.clone())
+        };
+        let damaged =
+            |offset: usize, reason: String, contents: &scan::ChunkContents| DamagedChunk {
+                offset: offset as u64,
+                reason,
+                start_time_nanos: contents.start_time,
+                end_time_nanos: contents.end_time,
+                messages: contents
+                    .counts
+                    .iter()
+                    .map(|(&id, &n)| (topic(id), n))
+                    .collect(),
+            };
+        let mut out: Vec<DamagedChunk> = self
+            .layout
+            .damaged_chunks
+            .iter()
+            .map(|(offset, reason, contents)| damaged(*offset, reason.clone(), contents))
+            .collect();
+        if self.layout.from_summary {
+            for block in &self.layout.blocks {
+                if let Block::Chunk {
+                    offset, contents, ..
+                } = block
+                {
+                    let result = match next_record(&self.data, *offset) {
+                        Next::Record(r) => records::verify_chunk(&r, &self.data),
+                        _ => Err(mcap::McapError::UnexpectedEof),
+                    };
+                    if let Err(e) = result {
+                        out.push(damaged(*offset, e.to_string(), contents));
+                    }
+                }
+            }
+        }
+        out.sort_by_key(|d| d.offset);
+        out
     }
 
     /// What is in the file.
@@ -286,12 +352,33 @@ impl SessionReader {
     }
 
     /// Calls `f` with every message (of the `wanted` channels) in file order.
+    ///
+    /// Damaged chunks are skipped ([`Self::damaged_chunks`] says what they held), or with
+    /// [`ReadOptions::strict`] refused before any message is handed out.
     pub(crate) fn for_each_message(
         &self,
         wanted: Option<&BTreeSet<u16>>,
         f: &mut dyn FnMut(MsgRec),
     ) -> Result<()> {
         let keep = |id: u16| wanted.is_none_or(|w| w.contains(&id));
+        let damaged = self.damaged_chunks();
+        if self.options.strict && !damaged.is_empty() {
+            let start = self.info.start_time_nanos;
+            let what: Vec<String> = damaged.iter().map(|d| d.describe(start)).collect();
+            return Err(FormatsError::BadInput {
+                file: self.name.clone().into(),
+                reason: format!(
+                    "refused (strict reading) for {} {}: {}",
+                    damaged.len(),
+                    if damaged.len() == 1 {
+                        "damaged chunk"
+                    } else {
+                        "damaged chunks"
+                    },
+                    what.join("; ")
+                ),
+            });
+        }
         for block in &self.layout.blocks {
             let items = match block {
                 Block::Chunk {
@@ -300,6 +387,7 @@ impl SessionReader {
                     if channels
                         .as_ref()
                         .is_some_and(|c| !c.iter().any(|&id| keep(id)))
+                        || damaged.iter().any(|d| d.offset == *offset as u64)
                     {
                         continue;
                     }

@@ -259,6 +259,17 @@ pub(crate) fn decode_chunk(rec: &RawRecord<'_>, whole_file: &[u8]) -> McapResult
     Ok(items)
 }
 
+/// Checks a complete chunk record: its data decompresses, its CRC matches, and its records
+/// parse (what [`decode_chunk`] does, without keeping them).
+pub(crate) fn verify_chunk(rec: &RawRecord<'_>, whole_file: &[u8]) -> McapResult<()> {
+    let head = chunk_head(rec.body).ok_or(McapError::UnexpectedEoc)?;
+    let bytes = whole_file
+        .get(rec.offset..rec.end())
+        .ok_or(McapError::UnexpectedEof)?;
+    let limit = record_limit(rec.body.len(), Some(head.uncompressed_size));
+    stream_chunk(bytes, limit, &mut |_| {})
+}
+
 /// Decodes what can be read of an incomplete chunk whose body starts at `body` (everything up
 /// to the end of the file): the complete records before the data runs out, and why it stopped.
 pub(crate) fn decode_partial_chunk(body: &[u8]) -> (Vec<ChunkItem>, String) {

@@ -14,13 +14,47 @@ use super::records::{
     chunk_item, decode_chunk, decode_partial_chunk, next_record, parse_record,
 };
 
+/// What a chunk's header and message indexes say it holds (for a chunk that turns out damaged).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ChunkContents {
+    pub start_time: Option<u64>,
+    pub end_time: Option<u64>,
+    /// Messages per channel id, from the message indexes after the chunk.
+    pub counts: BTreeMap<u16, u64>,
+}
+
+impl ChunkContents {
+    /// The times from a chunk record's body (its first 16 bytes).
+    pub fn from_head(body: &[u8]) -> Self {
+        let u64_at = |at: usize| {
+            body.get(at..at + 8)
+                .and_then(|b| b.try_into().ok())
+                .map(u64::from_le_bytes)
+        };
+        Self {
+            start_time: u64_at(0),
+            end_time: u64_at(8),
+            counts: BTreeMap::new(),
+        }
+    }
+
+    /// Adds a message index record's entries.
+    pub fn add_index(&mut self, body: &[u8]) {
+        if let Ok(Record::MessageIndex(mi)) = parse_record(op::MESSAGE_INDEX, body) {
+            *self.counts.entry(mi.channel_id).or_default() += mi.records.len() as u64;
+        }
+    }
+}
+
 /// Where messages are stored.
 #[derive(Debug, Clone)]
 pub(crate) enum Block {
-    /// A complete chunk record at `offset`; `channels` are the channels it holds, if known.
+    /// A complete chunk record at `offset`; `channels` are the channels it holds, if known;
+    /// `contents` what its header and indexes say it holds.
     Chunk {
         offset: usize,
         channels: Option<BTreeSet<u16>>,
+        contents: ChunkContents,
     },
     /// The incomplete chunk at `offset` that runs to the end of the file.
     Partial { offset: usize },
@@ -68,6 +102,8 @@ pub(crate) struct Layout {
     pub chunk_count: u64,
     pub compressions: BTreeSet<String>,
     pub damaged: Vec<Damage>,
+    /// Chunks the scan found damaged (offset, reason, what they held).
+    pub damaged_chunks: Vec<(usize, String, ChunkContents)>,
     pub truncation: Option<Truncation>,
     pub from_summary: bool,
     /// Messages read from an incomplete last chunk.
@@ -195,6 +231,9 @@ pub(crate) fn scan(data: &[u8]) -> Result<Layout, String> {
     let mut layout = Layout::default();
     let mut pos = mcap::MAGIC.len();
     let mut in_summary = false;
+    // The last chunk's contents (the message indexes after it are its): (block or damaged
+    // entry, is damaged).
+    let mut last_chunk: Option<(usize, bool)> = None;
     let truncate = |layout: &mut Layout, at: usize, reason: String| {
         layout.truncation = Some(Truncation {
             bytes_readable: at as u64,
@@ -245,12 +284,35 @@ pub(crate) fn scan(data: &[u8]) -> Result<Layout, String> {
                         layout.compressions.insert(head.compression);
                     }
                     layout.chunk_count += 1;
+                    last_chunk = Some((layout.blocks.len(), false));
                     layout.blocks.push(Block::Chunk {
                         offset: rec.offset,
                         channels: Some(channels),
+                        contents: ChunkContents::from_head(rec.body),
                     });
                 }
-                Err(e) => layout.damage(rec.offset, "chunk", e),
+                Err(e) => {
+                    layout.damage(rec.offset, "chunk", &e);
+                    last_chunk = Some((layout.damaged_chunks.len(), true));
+                    layout.damaged_chunks.push((
+                        rec.offset,
+                        e.to_string(),
+                        ChunkContents::from_head(rec.body),
+                    ));
+                }
+            },
+            op::MESSAGE_INDEX if !in_summary => match last_chunk {
+                Some((k, true)) => {
+                    if let Some(d) = layout.damaged_chunks.get_mut(k) {
+                        d.2.add_index(rec.body);
+                    }
+                }
+                Some((k, false)) => {
+                    if let Some(Block::Chunk { contents, .. }) = layout.blocks.get_mut(k) {
+                        contents.add_index(rec.body);
+                    }
+                }
+                None => {}
             },
             op::DATA_END => {
                 in_summary = true;

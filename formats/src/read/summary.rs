@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use mcap::records::{ChunkIndex, Record, op};
 
 use super::records::{Next, RECORD_PREFIX, RawRecord, next_record, parse_record};
-use super::scan::{Block, Layout, add_plain_record};
+use super::scan::{Block, ChunkContents, Layout, add_plain_record};
 
 const FOOTER_BODY: usize = 8 + 8 + 4;
 
@@ -127,10 +127,11 @@ pub(crate) fn from_summary(data: &[u8]) -> Result<Option<Layout>, String> {
         }
         let channels = (!c.message_index_offsets.is_empty())
             .then(|| c.message_index_offsets.keys().copied().collect());
-        layout.blocks.push(Block::Chunk {
-            offset: rec.offset,
-            channels,
-        });
+        let mut contents = ChunkContents {
+            start_time: Some(c.message_start_time),
+            end_time: Some(c.message_end_time),
+            counts: BTreeMap::new(),
+        };
         layout.compressions.insert(c.compression.clone());
         let index_end = (rec.end() as u64).saturating_add(c.message_index_length);
         let index_end = usize::try_from(index_end)
@@ -142,6 +143,7 @@ pub(crate) fn from_summary(data: &[u8]) -> Result<Option<Layout>, String> {
             let idx = record_at(data, at as u64, index_end)?;
             at = idx.end();
             if let Ok(Record::MessageIndex(mi)) = parse_record(idx.opcode, idx.body) {
+                *contents.counts.entry(mi.channel_id).or_default() += mi.records.len() as u64;
                 for e in &mi.records {
                     let t = times
                         .entry(mi.channel_id)
@@ -151,6 +153,11 @@ pub(crate) fn from_summary(data: &[u8]) -> Result<Option<Layout>, String> {
                 }
             }
         }
+        layout.blocks.push(Block::Chunk {
+            offset: rec.offset,
+            channels,
+            contents,
+        });
     }
     layout.chunk_count = chunks.len() as u64;
     for (&id, &count) in &stats.channel_message_counts {
