@@ -1,6 +1,8 @@
 //! The recording pipeline: one thread per source, a bounded queue per source, and the writer on
-//! the calling thread, which closes a chunk at least every `chunk_interval` so that a crash
-//! loses at most about that much, and finishes the file cleanly when the sources stop.
+//! the calling thread, which closes a chunk at least every `chunk_interval` of wall time and
+//! of log time (a simulated session runs faster than the wall clock), so that a crash or a
+//! damaged chunk loses at most about that much of the session, and finishes the file cleanly
+//! when the sources stop.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -27,7 +29,7 @@ const EVENT_QUEUE_BYTES: usize = 1 << 20;
 pub struct PipelineSettings {
     /// MCAP compression and chunk size.
     pub write: WriteSettings,
-    /// A chunk is closed at least this often (wall time).
+    /// A chunk is closed at least this often, in wall time and in log time.
     pub chunk_interval: Duration,
     /// How often the progress callback runs.
     pub progress_interval: Duration,
@@ -105,6 +107,8 @@ pub struct Recorder {
     /// The live view's listener until `run` starts it, then the server.
     live: Option<LiveBinding>,
     live_server: Option<LiveServer>,
+    /// Log time of the open chunk's first message.
+    chunk_start_log_nanos: Option<u64>,
 }
 
 impl std::fmt::Debug for Recorder {
@@ -138,6 +142,7 @@ impl Recorder {
             events: None,
             live: None,
             live_server: None,
+            chunk_start_log_nanos: None,
         })
     }
 
@@ -344,7 +349,7 @@ impl Recorder {
             }
             batch.sort_by_key(|m| m.log_time_nanos);
             if write_error.is_none() {
-                write_error = self.write_batch(&batch).err();
+                write_error = self.write_batch(&batch, &mut chunks).err();
             }
             // After a batch, let the next one gather for a moment: a 1 kHz source would
             // otherwise wake the writer for every message (log times are stamped at the
@@ -360,6 +365,7 @@ impl Recorder {
                     Err(e) => write_error = Some(e.into()),
                 }
                 last_chunk = Instant::now();
+                self.chunk_start_log_nanos = None;
             }
             if write_error.is_some() {
                 stop.stop();
@@ -375,9 +381,22 @@ impl Recorder {
         write_error.map_or(Ok(chunks), Err)
     }
 
-    /// Writes `batch` (sorted by log time) and counts it; stops at the first error.
-    fn write_batch(&mut self, batch: &[Encoded]) -> Result<()> {
+    /// Writes `batch` (sorted by log time) and counts it, closing the open chunk (counted in
+    /// `chunks`) before a message `chunk_interval` of log time after its first; stops at the
+    /// first error.
+    fn write_batch(&mut self, batch: &[Encoded], chunks: &mut u64) -> Result<()> {
+        let interval_nanos =
+            u64::try_from(self.settings.chunk_interval.as_nanos()).unwrap_or(u64::MAX);
         for m in batch {
+            match self.chunk_start_log_nanos {
+                Some(start) if m.log_time_nanos >= start.saturating_add(interval_nanos) => {
+                    self.writer.end_chunk()?;
+                    *chunks += 1;
+                    self.chunk_start_log_nanos = Some(m.log_time_nanos);
+                }
+                None => self.chunk_start_log_nanos = Some(m.log_time_nanos),
+                Some(_) => {}
+            }
             let id = self.channels[m.channel].1;
             self.writer
                 .write_encoded(id, m.log_time_nanos, m.publish_time_nanos, &m.data)?;

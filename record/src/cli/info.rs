@@ -1,5 +1,6 @@
 //! `ctr-record info`: what a recording holds: topics, types, counts, rates, metadata and
-//! attachments, and whether the file is truncated.
+//! attachments, whether the file is truncated, and (unless `--no-verify`) which chunks are
+//! damaged, with what they held; the exit status is 1 when a chunk is damaged.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -8,7 +9,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::Args;
 use ctr_cli_support::{emit, outln};
-use ctr_formats::{AttachmentInfo, ChannelInfo, SessionReader};
+use ctr_formats::{AttachmentInfo, ChannelInfo, DamagedChunk, SessionReader};
 use serde_json::json;
 
 /// Arguments of `ctr-record info`.
@@ -22,6 +23,10 @@ pub struct InfoCli {
     /// Print metadata values in full (long values such as TOML texts are abbreviated).
     #[arg(long)]
     full: bool,
+    /// Do not check the chunks (by default every chunk is decompressed and its CRC checked,
+    /// and damaged ones are listed with the time range and messages they held).
+    #[arg(long)]
+    no_verify: bool,
 }
 
 /// `YYYY-MM-DDTHH:MM:SS.mmmZ` for nanoseconds since the Unix epoch.
@@ -73,20 +78,38 @@ fn rate_hz(count: u64, first_nanos: u64, last_nanos: u64) -> f64 {
 pub fn run(a: InfoCli) -> anyhow::Result<ExitCode> {
     let reader =
         SessionReader::open(&a.file).with_context(|| format!("reading {}", a.file.display()))?;
+    let damaged = (!a.no_verify).then(|| reader.damaged_chunks());
     let text = if a.json {
         format!(
             "{}\n",
-            serde_json::to_string_pretty(&json_report(&reader, &a.file))?
+            serde_json::to_string_pretty(&json_report(&reader, &a.file, damaged))?
         )
     } else {
-        text_report(&reader, &a.file, a.full)
+        text_report(&reader, &a.file, a.full, damaged)
     };
     emit(&text)?;
-    Ok(ExitCode::SUCCESS)
+    Ok(if damaged.is_some_and(|d| !d.is_empty()) {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
-/// `--json`: the file, its topics with counts and rates, metadata, attachments, truncation.
-fn json_report(reader: &SessionReader, file: &Path) -> serde_json::Value {
+fn damaged_json(d: &DamagedChunk) -> serde_json::Value {
+    json!({
+        "offset": d.offset, "reason": d.reason,
+        "start_time_nanos": d.start_time_nanos, "end_time_nanos": d.end_time_nanos,
+        "messages": d.messages,
+    })
+}
+
+/// `--json`: the file, its topics with counts and rates, metadata, attachments, truncation,
+/// and the damaged chunks (`null` with `--no-verify`).
+fn json_report(
+    reader: &SessionReader,
+    file: &Path,
+    damaged: Option<&[DamagedChunk]>,
+) -> serde_json::Value {
     let info = reader.info();
     let topics: Vec<_> = info
         .channels
@@ -119,13 +142,20 @@ fn json_report(reader: &SessionReader, file: &Path) -> serde_json::Value {
         "chunks": info.chunk_count,
         "topics": topics, "metadata": metadata, "attachments": attachments,
         "truncated": truncation,
+        "damaged_chunks": damaged.map(|d| d.iter().map(damaged_json).collect::<Vec<_>>()),
     })
 }
 
 /// The text report: the summary lines, the topic table, metadata, attachments.
-fn text_report(reader: &SessionReader, file: &Path, full: bool) -> String {
+fn text_report(
+    reader: &SessionReader,
+    file: &Path,
+    full: bool,
+    damaged: Option<&[DamagedChunk]>,
+) -> String {
     let mut text = String::new();
     summary_lines(&mut text, reader, file);
+    damage_lines(&mut text, reader, damaged);
     topic_table(&mut text, &reader.info().channels);
     metadata_lines(&mut text, &reader.info().metadata, full);
     attachment_lines(&mut text, &reader.info().attachments);
@@ -171,6 +201,50 @@ fn summary_lines(text: &mut String, reader: &SessionReader, file: &Path) {
             t.bytes_readable,
             t.bytes_total,
             t.reason
+        );
+    }
+}
+
+/// The damaged chunks, one line each with the time range and the messages it held; or that
+/// the chunks were not checked.
+fn damage_lines(text: &mut String, reader: &SessionReader, damaged: Option<&[DamagedChunk]>) {
+    let Some(damaged) = damaged else {
+        outln!(text, "chunks:   not checked (--no-verify)");
+        return;
+    };
+    if damaged.is_empty() {
+        return;
+    }
+    let lost: u64 = damaged.iter().map(DamagedChunk::message_count).sum();
+    outln!(
+        text,
+        "DAMAGED:  {} of {} chunks cannot be read; their {lost} messages are lost (the counts \
+         below include them). `ctr-record recover` rewrites the rest; `ctr-replay bag` and \
+         `ctr-analyze report` skip them",
+        damaged.len(),
+        reader.info().chunk_count
+    );
+    let start = reader.info().start_time_nanos;
+    for d in damaged {
+        let when = match (d.start_time_nanos, d.end_time_nanos, start) {
+            (Some(a), Some(b), Some(s)) => format!(
+                "{:.3}-{:.3} s",
+                a.saturating_sub(s) as f64 * 1e-9,
+                b.saturating_sub(s) as f64 * 1e-9
+            ),
+            _ => "time range unknown".into(),
+        };
+        let topics: Vec<String> = d.messages.iter().map(|(t, n)| format!("{t} {n}")).collect();
+        let held = if topics.is_empty() {
+            "messages unknown (its index is lost too)".to_owned()
+        } else {
+            topics.join(", ")
+        };
+        outln!(
+            text,
+            "  chunk at offset {}, {when}: {held} ({})",
+            d.offset,
+            d.reason
         );
     }
 }
@@ -255,9 +329,9 @@ mod tests {
     fn defaults_and_options() {
         let a = parse(&["f.mcap"]).unwrap();
         assert_eq!(a.file, PathBuf::from("f.mcap"));
-        assert!(!a.json && !a.full);
-        let a = parse(&["f.mcap", "--json", "--full"]).unwrap();
-        assert!(a.json && a.full);
+        assert!(!a.json && !a.full && !a.no_verify);
+        let a = parse(&["f.mcap", "--json", "--full", "--no-verify"]).unwrap();
+        assert!(a.json && a.full && a.no_verify);
     }
 
     #[test]

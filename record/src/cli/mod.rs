@@ -31,7 +31,12 @@ enum Command {
     /// Check the lab's devices before a session: the serial ports, and each source of a
     /// LAB.toml asked once (NDI firmware and port handles, the ROS 2 topics seen).
     Probe(probe::ProbeCli),
-    /// Print a recording's topics, types, counts, rates and metadata.
+    /// Print a recording's topics, types, counts, rates and metadata, and check its chunks.
+    ///
+    /// Every chunk is decompressed and its CRC checked (`--no-verify` skips this); damaged
+    /// chunks are listed with the time range and the messages per topic they held. Exit status:
+    /// 0 when every chunk reads, 1 when a chunk is damaged, 2 on an error (not a file, not
+    /// MCAP).
     Info(info::InfoCli),
     /// Rewrite a truncated recording (after a crash) into a complete file.
     Recover(recover::RecoverCli),
