@@ -29,6 +29,7 @@ fn config(inputs: Vec<PathBuf>, out: &Path) -> ReportConfig {
         session_calibration: Default::default(),
         cameras: Vec::new(),
         include_low_confidence: false,
+        strict: false,
     }
 }
 

@@ -47,6 +47,10 @@ pub struct ReportArgs {
     /// are counted in the notes and left out of the figures).
     #[arg(long)]
     pub(super) include_low_confidence: bool,
+    /// Refuse a run with a damaged chunk (a bad CRC) instead of measuring around it (by
+    /// default the chunk is skipped, with a note naming its time range and the messages lost).
+    #[arg(long)]
+    pub(super) strict: bool,
     /// Do not print the summary.
     #[arg(long)]
     pub(super) quiet: bool,
@@ -80,6 +84,7 @@ impl ReportArgs {
             session_calibration: Default::default(),
             cameras: self.cameras.clone(),
             include_low_confidence: self.include_low_confidence,
+            strict: self.strict,
         }
     }
 }

@@ -82,6 +82,8 @@ pub struct ReportConfig {
     /// Whether frames segmented with status `low_confidence` are measured too (by default
     /// they are counted and left out).
     pub include_low_confidence: bool,
+    /// Refuse runs with a damaged chunk (by default the chunk is skipped, with a note).
+    pub strict: bool,
 }
 
 /// Progress of [`make_report`].
@@ -126,16 +128,27 @@ pub struct Report {
 }
 
 /// Opens the runs of `inputs`: a file given by name must be a run; files found in a folder
-/// that are not are skipped with a warning.
+/// that are not are skipped with a warning. A damaged chunk of a run is skipped with a
+/// warning saying what it held, or with `strict` makes the run unreadable.
 ///
 /// # Errors
 ///
-/// A file given by name that is not a run; no runs at all.
-pub fn open_runs(inputs: &[PathBuf], warnings: &mut Warnings) -> Result<Vec<Run>> {
+/// A file given by name that is not a run (or, with `strict`, has a damaged chunk); no runs
+/// at all.
+pub fn open_runs(inputs: &[PathBuf], strict: bool, warnings: &mut Warnings) -> Result<Vec<Run>> {
     let mut runs = Vec::new();
     for (path, explicit) in discover(inputs)? {
-        match open_run(&path) {
-            Ok(run) => runs.push(run),
+        match open_run(&path, strict) {
+            Ok(run) => {
+                let reader = run.session.reader();
+                for d in reader.damaged_chunks() {
+                    warnings.push(
+                        path.display().to_string(),
+                        d.skipped_warning(reader.info().start_time_nanos),
+                    );
+                }
+                runs.push(run);
+            }
             Err(e) if !explicit => warnings.note(format!(
                 "skipped {}: {}",
                 path.display(),
@@ -249,7 +262,7 @@ fn calibrations(
 pub fn make_report(config: &ReportConfig, progress: &dyn Fn(ReportEvent<'_>)) -> Result<Report> {
     config.segment.validate()?;
     let mut warnings = Warnings::new();
-    let runs = open_runs(&config.inputs, &mut warnings)?;
+    let runs = open_runs(&config.inputs, config.strict, &mut warnings)?;
     let calibrations = calibrations(&runs, config)?;
     progress(ReportEvent::Opened {
         runs: runs.len(),

@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use ctr_formats::{SESSION_METADATA, SessionMetadata};
+use ctr_formats::{ReadOptions, SESSION_METADATA, SessionMetadata};
 
 use crate::error::{AnalyzeError, Result};
 use crate::session::Session;
@@ -93,8 +93,12 @@ pub fn discover(paths: &[PathBuf]) -> Result<Vec<(PathBuf, bool)>> {
 ///
 /// The file is not a readable MCAP session, or it has no `session` metadata record (so its
 /// controller and target are unknown), or no camera frames.
-pub fn open_run(path: &Path) -> Result<Run> {
-    let session = Session::open(path)?;
+pub fn open_run(path: &Path, strict: bool) -> Result<Run> {
+    let read = ReadOptions {
+        strict,
+        ..ReadOptions::default()
+    };
+    let session = Session::open_with(path, read)?;
     let bad = |reason: String| session.error(reason);
     let meta: SessionMetadata = match session.reader().session_metadata() {
         Some(m) => m?,

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use ctr_formats::events::EventKind;
 use ctr_formats::msgs::{CameraCalibration, CompressedImage, SessionEvent};
-use ctr_formats::{RosMessage, SessionReader, Stamped, topics};
+use ctr_formats::{ReadOptions, RosMessage, SessionReader, Stamped, topics};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -99,7 +99,19 @@ impl Session {
     /// The reader's error if it is not a readable MCAP file; [`AnalyzeError::Session`] if its
     /// events do not decode.
     pub fn open(path: &Path) -> Result<Self> {
-        Self::from_reader(SessionReader::open(path)?, &path.display().to_string())
+        Self::open_with(path, ReadOptions::default())
+    }
+
+    /// [`Session::open`] with reading `options` (a strict reader refuses a damaged chunk).
+    ///
+    /// # Errors
+    ///
+    /// As [`Session::open`].
+    pub fn open_with(path: &Path, options: ReadOptions) -> Result<Self> {
+        Self::from_reader(
+            SessionReader::open_with(path, options)?,
+            &path.display().to_string(),
+        )
     }
 
     /// A session from an opened reader; `name` names it in errors.

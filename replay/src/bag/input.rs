@@ -12,8 +12,8 @@ use ctr_formats::events::Phase;
 use ctr_formats::msgs::SessionEvent;
 use ctr_formats::scenario::DEFAULT_CONTROLLER_RATE_HZ;
 use ctr_formats::{
-    RawMessage, RecordedScenario, SessionMetadata, SessionReader, StylusMapping, Truncation,
-    Warnings, topics,
+    DamagedChunk, RawMessage, ReadOptions, RecordedScenario, SessionMetadata, SessionReader,
+    StylusMapping, Truncation, Warnings, topics,
 };
 use ctr_robot::{ControllerSettings, JointLimits, KinematicsSettings, Model, TubeSet};
 use nalgebra::Vector3;
@@ -63,6 +63,8 @@ pub struct InputOptions {
     pub settings: Option<ControllerSettings>,
     /// Initial joint values (mm, rad), overriding the session's.
     pub q_init: Option<Vec<f64>>,
+    /// Refuse a file with a damaged chunk instead of replaying around it (`--strict`).
+    pub strict: bool,
 }
 
 impl Default for InputOptions {
@@ -76,6 +78,7 @@ impl Default for InputOptions {
             tube_set: None,
             settings: None,
             q_init: None,
+            strict: false,
         }
     }
 }
@@ -120,7 +123,9 @@ pub struct Session {
     pub cameras: Vec<RecordedCamera>,
     /// The session's start (ns): the metadata's, else the file's first message.
     pub start_time_nanos: u64,
-    /// Things the user should know (truncation, dropped commands, ...).
+    /// The chunks skipped as damaged, with what they held.
+    pub damaged_chunks: Vec<DamagedChunk>,
+    /// Things the user should know (truncation, damaged chunks, dropped commands, ...).
     pub warnings: Warnings,
 }
 
@@ -143,14 +148,19 @@ impl Session {
     /// usable tip commands in the replayed phases, a metadata entry or topic that does not
     /// parse, initial joint values of the session outside the joint limits.
     pub fn load(file: &Path, options: &InputOptions) -> Result<Self> {
-        let reader = SessionReader::open(file)?;
+        let read = ReadOptions {
+            strict: options.strict,
+            ..ReadOptions::default()
+        };
+        let reader = SessionReader::open_with(file, read)?;
         Self::from_reader(&reader, file, options)
     }
 
     /// [`Session::load`] from an opened reader; `file` names it. The steps: the metadata and
     /// its scenario, the tube set and settings, the phases, the tip commands of the replayed
     /// phases, the initial joint values, the stylus mapping (for commands made from the
-    /// stylus), what every replay copies, and a warning for a truncated file.
+    /// stylus), what every replay copies, and a warning for a truncated file and for each
+    /// damaged chunk skipped (all of which a strict reader refuses instead).
     ///
     /// # Errors
     ///
@@ -161,6 +171,13 @@ impl Session {
         options: &InputOptions,
     ) -> Result<Self> {
         let mut warnings = Warnings::new();
+        let damaged_chunks = reader.damaged_chunks().to_vec();
+        for d in &damaged_chunks {
+            warnings.push(
+                file.display().to_string(),
+                d.skipped_warning(reader.info().start_time_nanos),
+            );
+        }
         let metadata = usable_metadata(reader, &mut warnings);
         let scenario = metadata_scenario(metadata.as_ref(), &mut warnings);
         let (tube_set, settings) = tube_set_and_settings(file, options, metadata.as_ref())?;
@@ -231,6 +248,7 @@ impl Session {
             copies,
             cameras,
             start_time_nanos,
+            damaged_chunks,
             warnings,
         })
     }

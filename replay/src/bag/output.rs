@@ -342,6 +342,19 @@ pub fn replay_metadata(
             ),
         ),
         (
+            "damaged_chunks",
+            if session.damaged_chunks.is_empty() {
+                "none".to_owned()
+            } else {
+                session
+                    .damaged_chunks
+                    .iter()
+                    .map(|d| d.describe(Some(session.start_time_nanos)))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            },
+        ),
+        (
             "software_version",
             concat!("ctr-replay ", env!("CARGO_PKG_VERSION")).to_owned(),
         ),

@@ -237,6 +237,10 @@ pub fn summary_meta(
         "render": config.render,
         "frames_per_controller": frames_per_run,
         "truncated": session.truncation.as_ref().map(|t| serde_json::json!({"bytes_readable": t.bytes_readable, "bytes_total": t.bytes_total, "reason": t.reason})),
+        "damaged_chunks": session.damaged_chunks.iter().map(|d| serde_json::json!({
+            "offset": d.offset, "reason": d.reason, "start_time_nanos": d.start_time_nanos,
+            "end_time_nanos": d.end_time_nanos, "messages": d.messages,
+        })).collect::<Vec<_>>(),
         "warnings": session.warnings.lines(),
         "span_s": span_s,
         "wall_s": wall.as_secs_f64(),

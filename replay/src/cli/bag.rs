@@ -123,6 +123,11 @@ pub struct BagArgs {
     /// Topic of the session events (ctr_msgs/msg/SessionEvent) the phases come from.
     #[arg(long, default_value = ctr_formats::topics::SESSION_EVENT, value_name = "TOPIC")]
     event_topic: String,
+    /// Refuse a session with a damaged chunk (a bad CRC) instead of replaying around it (by
+    /// default the chunk is skipped, with a warning naming its time range and the messages
+    /// lost, which the replay's metadata and summary.json record).
+    #[arg(long)]
+    strict: bool,
 }
 
 fn xyz(v: &Option<Vec<f64>>, flag: &str) -> anyhow::Result<Option<[f64; 3]>> {
@@ -211,6 +216,7 @@ impl TryFrom<&BagArgs> for BagConfig {
                 tube_set,
                 settings,
                 q_init: a.q_init.clone(),
+                strict: a.strict,
             },
             command_line: std::env::args().collect::<Vec<_>>().join(" "),
         };
