@@ -1,11 +1,13 @@
 //! Write throughput of `SessionWriter` to a file in a temporary directory (page cache): one
 //! session second (two cameras of ~250 KB JPEG-like incompressible frames at 30 fps, 1000
-//! OmniState, 1000 JointState, 40 EM poses and samples), zstd and lz4 chunks.
+//! OmniState, 1000 JointState, 40 EM poses and samples), zstd and lz4 chunks; and the check
+//! `ctr-record info` makes of such a file (open, then every chunk decompressed and its CRC
+//! checked: `SessionReader::damaged_chunks`), per byte of file.
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use ctr_formats::msgs::*;
-use ctr_formats::{ChunkCompression, SessionWriter, WriteSettings, cdr, topics};
+use ctr_formats::{ChunkCompression, SessionReader, SessionWriter, WriteSettings, cdr, topics};
 
 /// xorshift64*: incompressible bytes without a dependency.
 fn random_bytes(seed: u64, n: usize) -> Vec<u8> {
@@ -165,6 +167,25 @@ fn bench(c: &mut Criterion) {
         let path = dir.path().join(format!("{compression}.mcap"));
         group.bench_function(compression.name(), |b| {
             b.iter(|| write_second(&path, &settings, &second))
+        });
+    }
+    group.finish();
+
+    let mut group = c.benchmark_group("verify_chunks");
+    group.sample_size(10);
+    for compression in [ChunkCompression::Zstd, ChunkCompression::Lz4] {
+        let path = dir.path().join(format!("verify-{compression}.mcap"));
+        let settings = WriteSettings {
+            compression,
+            ..Default::default()
+        };
+        write_second(&path, &settings, &second);
+        group.throughput(Throughput::Bytes(std::fs::metadata(&path).unwrap().len()));
+        group.bench_function(compression.name(), |b| {
+            b.iter(|| {
+                let reader = SessionReader::open(&path).unwrap();
+                assert!(reader.damaged_chunks().is_empty());
+            })
         });
     }
     group.finish();

@@ -72,6 +72,13 @@ fn info_lists_the_damaged_chunk_and_exits_1() {
     let o = run("ctr-record", &["info", p, "--no-verify"], "");
     assert_eq!(o.status.code(), Some(0));
     assert!(stdout(&o).contains("not checked (--no-verify)"));
+    // A truncated copy (a crash) is not damaged: exit 0, and it says what recover does.
+    let cut = dir.join("cut.mcap");
+    let bytes = std::fs::read(&path).unwrap();
+    std::fs::write(&cut, &bytes[..bytes.len() / 3]).unwrap();
+    let o = run("ctr-record", &["info", cut.to_str().unwrap()], "");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("TRUNCATED"));
     // The intact file exits 0 with no damage line.
     let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("../sample_logs/target1.mcap");
     let o = run("ctr-record", &["info", sample.to_str().unwrap()], "");

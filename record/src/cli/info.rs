@@ -88,7 +88,8 @@ pub fn run(a: InfoCli) -> anyhow::Result<ExitCode> {
         text_report(&reader, &a.file, a.full, damaged)
     };
     emit(&text)?;
-    Ok(if damaged.is_some_and(|d| !d.is_empty()) {
+    let other_damage = reader.info().damaged.iter().any(|d| d.record != "chunk");
+    Ok(if other_damage || damaged.is_some_and(|d| !d.is_empty()) {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS
@@ -143,6 +144,9 @@ fn json_report(
         "topics": topics, "metadata": metadata, "attachments": attachments,
         "truncated": truncation,
         "damaged_chunks": damaged.map(|d| d.iter().map(damaged_json).collect::<Vec<_>>()),
+        "damaged_records": info.damaged.iter().filter(|d| d.record != "chunk").map(|d| json!({
+            "offset": d.offset, "record": d.record, "reason": d.reason,
+        })).collect::<Vec<_>>(),
     })
 }
 
@@ -208,6 +212,13 @@ fn summary_lines(text: &mut String, reader: &SessionReader, file: &Path) {
 /// The damaged chunks, one line each with the time range and the messages it held; or that
 /// the chunks were not checked.
 fn damage_lines(text: &mut String, reader: &SessionReader, damaged: Option<&[DamagedChunk]>) {
+    // Other records that could not be used (a summary, a metadata record): read around.
+    for d in reader.info().damaged.iter().filter(|d| d.record != "chunk") {
+        outln!(
+            text,
+            "DAMAGED:  {d}; the rest of the file was read without it"
+        );
+    }
     let Some(damaged) = damaged else {
         outln!(text, "chunks:   not checked (--no-verify)");
         return;

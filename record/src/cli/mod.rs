@@ -34,9 +34,10 @@ enum Command {
     /// Print a recording's topics, types, counts, rates and metadata, and check its chunks.
     ///
     /// Every chunk is decompressed and its CRC checked (`--no-verify` skips this); damaged
-    /// chunks are listed with the time range and the messages per topic they held. Exit status:
-    /// 0 when every chunk reads, 1 when a chunk is damaged, 2 on an error (not a file, not
-    /// MCAP).
+    /// chunks are listed with the time range and the messages per topic they held, and other
+    /// records that could not be used (a damaged summary, say) are named. Exit status: 0 when
+    /// nothing is damaged (a truncated file, which `recover` completes, included), 1 when
+    /// something is, 2 on an error (not a file, not MCAP).
     Info(info::InfoCli),
     /// Rewrite a truncated recording (after a crash) into a complete file.
     Recover(recover::RecoverCli),
