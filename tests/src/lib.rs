@@ -20,6 +20,27 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::sync::{PoisonError, RwLock, RwLockReadGuard, RwLockWriteGuard};
 
+/// `ctr-record sim --scenario SCENARIO --start-nanos START --out OUT --quiet`, which must
+/// succeed: a bench session starting at a given time (the bench is deterministic, so the same
+/// scenario and start make the same messages).
+pub fn simulate(scenario: &Path, start_nanos: &str, out: &Path) {
+    let o = run(
+        "ctr-record",
+        &[
+            "sim",
+            "--scenario",
+            scenario.to_str().expect("a UTF-8 path"),
+            "--start-nanos",
+            start_nanos,
+            "--out",
+            out.to_str().expect("a UTF-8 path"),
+            "--quiet",
+        ],
+        "",
+    );
+    assert!(o.status.success(), "ctr-record sim: {}", stderr(&o));
+}
+
 /// The path of workspace binary `name` (e.g. `ctr-replay`).
 pub fn binary(name: &str) -> PathBuf {
     let exe = std::env::current_exe().expect("the test executable has a path");

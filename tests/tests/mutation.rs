@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 
 use ctr_formats::{ReadOptions, SessionReader, WriteSettings};
 use ctr_rng::Rng;
-use ctr_tests::{binary, run, scratch_dir, stderr};
+use ctr_tests::{binary, scratch_dir};
 
 /// Mutated copies (every eighth also through the binaries).
 const COPIES: usize = 240;
@@ -329,21 +329,7 @@ fn mutated_sessions_lose_only_their_damaged_chunks_and_never_panic() {
     let scenario = dir.join("mutation.toml");
     std::fs::write(&scenario, SCENARIO).unwrap();
     let intact: PathBuf = dir.join("intact.mcap");
-    let o = run(
-        "ctr-record",
-        &[
-            "sim",
-            "--scenario",
-            scenario.to_str().unwrap(),
-            "--start-nanos",
-            "1800000000000000000",
-            "--out",
-            intact.to_str().unwrap(),
-            "--quiet",
-        ],
-        "",
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    ctr_tests::simulate(&scenario, "1800000000000000000", &intact);
     let bytes = std::fs::read(&intact).unwrap();
     let chunks = reference_chunks(&bytes);
     assert!(chunks.len() >= 6, "{} chunks", chunks.len());

@@ -100,21 +100,7 @@ fn regenerate(target: &str) {
 
     let made = dir.join(format!("{target}.mcap"));
     let scenario = logs.join(format!("scenarios/{target}.toml"));
-    let o = run(
-        "ctr-record",
-        &[
-            "sim",
-            "--scenario",
-            scenario.to_str().unwrap(),
-            "--start-nanos",
-            &start,
-            "--out",
-            made.to_str().unwrap(),
-            "--quiet",
-        ],
-        "",
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    ctr_tests::simulate(&scenario, &start, &made);
     let ours = SessionReader::open(&made).unwrap();
     assert_eq!(ours.metadata("session").unwrap(), &meta, "session metadata");
     assert_eq!(

@@ -105,31 +105,42 @@ impl DamagedChunk {
         self.messages.values().sum()
     }
 
+    /// Its time range as "a-b s" from `start_nanos` (the session's start), when both are known.
+    pub fn span_s(&self, start_nanos: u64) -> Option<String> {
+        let (a, b) = (self.start_time_nanos?, self.end_time_nanos?);
+        Some(format!(
+            "{:.3}-{:.3} s",
+            a.saturating_sub(start_nanos) as f64 * 1e-9,
+            b.saturating_sub(start_nanos) as f64 * 1e-9
+        ))
+    }
+
+    /// Its messages per topic as "topic n, topic n", `None` when its index no longer lists
+    /// them.
+    pub fn topic_counts(&self) -> Option<String> {
+        let topics: Vec<String> = self
+            .messages
+            .iter()
+            .map(|(t, n)| format!("{t} {n}"))
+            .collect();
+        (!topics.is_empty()).then(|| topics.join(", "))
+    }
+
     /// The chunk, why it is damaged, the messages per topic it held and its time range
     /// relative to `start_nanos` (the session's start, if known): "damaged chunk at offset
     /// 4134357 (Chunk CRC failed ...): 2112 messages (/phantom/state 1000, ...), 9.600-10.999 s
     /// into the session".
     pub fn describe(&self, start_nanos: Option<u64>) -> String {
-        let when = match (self.start_time_nanos, self.end_time_nanos) {
-            (Some(a), Some(b)) => match start_nanos {
-                Some(s) => format!(
-                    "{:.3}-{:.3} s into the session",
-                    a.saturating_sub(s) as f64 * 1e-9,
-                    b.saturating_sub(s) as f64 * 1e-9
-                ),
-                None => format!("log times {a}-{b} ns"),
-            },
+        let when = match (self.start_time_nanos, self.end_time_nanos, start_nanos) {
+            (Some(_), Some(_), Some(s)) => {
+                format!("{} into the session", self.span_s(s).unwrap_or_default())
+            }
+            (Some(a), Some(b), None) => format!("log times {a}-{b} ns"),
             _ => "an unknown time range".to_owned(),
         };
-        let what = if self.messages.is_empty() {
-            "messages its index no longer lists".to_owned()
-        } else {
-            let topics: Vec<String> = self
-                .messages
-                .iter()
-                .map(|(t, n)| format!("{t} {n}"))
-                .collect();
-            format!("{} messages ({})", self.message_count(), topics.join(", "))
+        let what = match self.topic_counts() {
+            Some(topics) => format!("{} messages ({topics})", self.message_count()),
+            None => "messages its index no longer lists".to_owned(),
         };
         format!(
             "damaged chunk at offset {} ({}): {what}, {when}",

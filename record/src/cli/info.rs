@@ -9,6 +9,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::Args;
 use ctr_cli_support::{emit, outln};
+use ctr_formats::read::Damage;
 use ctr_formats::{AttachmentInfo, ChannelInfo, DamagedChunk, SessionReader};
 use serde_json::json;
 
@@ -88,12 +89,18 @@ pub fn run(a: InfoCli) -> anyhow::Result<ExitCode> {
         text_report(&reader, &a.file, a.full, damaged)
     };
     emit(&text)?;
-    let other_damage = reader.info().damaged.iter().any(|d| d.record != "chunk");
+    let other_damage = other_damage(&reader).next().is_some();
     Ok(if other_damage || damaged.is_some_and(|d| !d.is_empty()) {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS
     })
+}
+
+/// The records other than chunks that could not be used (a summary, a metadata record); the
+/// damaged chunks are [`SessionReader::damaged_chunks`].
+fn other_damage(reader: &SessionReader) -> impl Iterator<Item = &Damage> {
+    reader.info().damaged.iter().filter(|d| d.record != "chunk")
 }
 
 fn damaged_json(d: &DamagedChunk) -> serde_json::Value {
@@ -144,7 +151,7 @@ fn json_report(
         "topics": topics, "metadata": metadata, "attachments": attachments,
         "truncated": truncation,
         "damaged_chunks": damaged.map(|d| d.iter().map(damaged_json).collect::<Vec<_>>()),
-        "damaged_records": info.damaged.iter().filter(|d| d.record != "chunk").map(|d| json!({
+        "damaged_records": other_damage(reader).map(|d| json!({
             "offset": d.offset, "record": d.record, "reason": d.reason,
         })).collect::<Vec<_>>(),
     })
@@ -213,7 +220,7 @@ fn summary_lines(text: &mut String, reader: &SessionReader, file: &Path) {
 /// the chunks were not checked.
 fn damage_lines(text: &mut String, reader: &SessionReader, damaged: Option<&[DamagedChunk]>) {
     // Other records that could not be used (a summary, a metadata record): read around.
-    for d in reader.info().damaged.iter().filter(|d| d.record != "chunk") {
+    for d in other_damage(reader) {
         outln!(
             text,
             "DAMAGED:  {d}; the rest of the file was read without it"
@@ -237,20 +244,12 @@ fn damage_lines(text: &mut String, reader: &SessionReader, damaged: Option<&[Dam
     );
     let start = reader.info().start_time_nanos;
     for d in damaged {
-        let when = match (d.start_time_nanos, d.end_time_nanos, start) {
-            (Some(a), Some(b), Some(s)) => format!(
-                "{:.3}-{:.3} s",
-                a.saturating_sub(s) as f64 * 1e-9,
-                b.saturating_sub(s) as f64 * 1e-9
-            ),
-            _ => "time range unknown".into(),
-        };
-        let topics: Vec<String> = d.messages.iter().map(|(t, n)| format!("{t} {n}")).collect();
-        let held = if topics.is_empty() {
-            "messages unknown (its index is lost too)".to_owned()
-        } else {
-            topics.join(", ")
-        };
+        let when = start
+            .and_then(|s| d.span_s(s))
+            .unwrap_or_else(|| "time range unknown".into());
+        let held = d
+            .topic_counts()
+            .unwrap_or_else(|| "messages unknown (its index is lost too)".into());
         outln!(
             text,
             "  chunk at offset {}, {when}: {held} ({})",
